@@ -1,0 +1,125 @@
+//! atan, sin and cos for the tire model, in plain f64 arithmetic (Cephes' rational
+//! and polynomial approximations, within a few ulp of the correctly rounded value).
+//!
+//! Why not libm: the tire model evaluates about a dozen of these per wheel and
+//! sub-step, and libm's calls were 60% of the simulator's time. Being plain IEEE
+//! arithmetic, these also give the same bits on every platform and libm version,
+//! which makes seeded results reproducible across machines.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+
+/// tan(3π/8).
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+/// Low part of π/2 (π/2 = FRAC_PI_2 + PIO2_LO).
+const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+
+const ATAN_P: [f64; 5] = [
+    -8.750_608_600_031_904e-1,
+    -1.615_753_718_733_365e1,
+    -7.500_855_792_314_705e1,
+    -1.228_866_684_490_136e2,
+    -6.485_021_904_942_025e1,
+];
+const ATAN_Q: [f64; 5] = [
+    2.485_846_490_142_306e1,
+    1.650_270_098_316_988_5e2,
+    4.328_810_604_912_903e2,
+    4.853_903_996_359_137e2,
+    1.945_506_571_482_614e2,
+];
+
+/// lead·xⁿ + c₀·xⁿ⁻¹ + … + cₙ₋₁ (lead 1 gives Cephes' monic `p1evl`, 0 its `polevl`
+/// with the first coefficient in c₀).
+#[inline(always)]
+fn horner(lead: f64, x: f64, c: &[f64]) -> f64 {
+    c.iter().fold(lead, |acc, &k| acc * x + k)
+}
+
+/// Arc tangent [rad], odd, in (−π/2, π/2).
+#[inline]
+pub fn atan(x: f64) -> f64 {
+    let a = x.abs();
+    let (base, t, low) = if a > TAN_3PI_8 {
+        (FRAC_PI_2, -1.0 / a, PIO2_LO)
+    } else if a > 0.66 {
+        (FRAC_PI_4, (a - 1.0) / (a + 1.0), 0.5 * PIO2_LO)
+    } else {
+        (0.0, a, 0.0)
+    };
+    let z = t * t;
+    let p = z * horner(0.0, z, &ATAN_P) / horner(1.0, z, &ATAN_Q);
+    let r = base + (t * p + t + low);
+    r.copysign(x)
+}
+
+const SIN: [f64; 6] = [
+    1.589_623_015_765_465_7e-10,
+    -2.505_074_776_285_780_7e-8,
+    2.755_731_362_138_572e-6,
+    -1.984_126_982_958_954e-4,
+    8.333_333_333_322_118e-3,
+    -1.666_666_666_666_663e-1,
+];
+const COS: [f64; 6] = [
+    -1.135_853_652_138_768_2e-11,
+    2.087_570_084_197_473e-9,
+    -2.755_731_417_929_674e-7,
+    2.480_158_728_885_170_4e-5,
+    -1.388_888_888_887_305_6e-3,
+    4.166_666_666_666_659e-2,
+];
+
+/// (sin x, cos x) for |x| ≲ 1e6 (the tire only needs |x| ≤ π).
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    // Round to the nearest quadrant by truncating ±0.5 (`f64::round` is a libm call
+    // on baseline x86-64).
+    let q = x * (1.0 / FRAC_PI_2);
+    let j = (q + 0.5f64.copysign(q)) as i64;
+    let jf = j as f64;
+    let r = (x - jf * FRAC_PI_2) - jf * PIO2_LO;
+    let z = r * r;
+    let s = r + r * z * horner(0.0, z, &SIN);
+    let c = 1.0 - 0.5 * z + z * z * horner(0.0, z, &COS);
+    match j.rem_euclid(4) {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        ((a - b) / (b.abs().max(1e-300) * f64::EPSILON)).abs()
+    }
+
+    #[test]
+    fn atan_within_a_few_ulp() {
+        let mut worst: f64 = 0.0;
+        for i in -200_000..=200_000 {
+            let x = (i as f64 * 1e-4).sinh();
+            let (a, b) = (atan(x), x.atan());
+            if b != 0.0 {
+                worst = worst.max(ulps(a, b));
+            }
+        }
+        assert!(worst < 4.0, "atan worst error {worst} ulp");
+        assert_eq!(atan(0.0), 0.0);
+        assert_eq!(atan(f64::INFINITY), FRAC_PI_2);
+    }
+
+    #[test]
+    fn sin_cos_within_a_few_ulp_absolute() {
+        let mut worst: f64 = 0.0;
+        for i in -100_000..=100_000 {
+            let x = i as f64 * 4e-5;
+            let (s, c) = sin_cos(x);
+            worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "sin/cos worst error {worst}");
+    }
+}

@@ -1,0 +1,131 @@
+//! How an episode ends (SPEC §6): collision, off-road, spin, success, or the timeout.
+
+use crate::error::{positive, within, Result};
+use serde::{Deserialize, Serialize};
+
+/// Episode outcome after a step. The codes are part of the interface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[repr(i8)]
+pub enum Outcome {
+    /// Still going.
+    #[default]
+    Running = 0,
+    /// Grip regained and every obstacle passed (or the car stands still).
+    Success = 1,
+    /// The footprint intersects an obstacle.
+    Collision = 2,
+    /// A footprint corner is beyond a road edge.
+    Offroad = 3,
+    /// |side slip| exceeded the spin threshold.
+    Spin = 4,
+    /// The time limit ran out (truncation, no terminal reward).
+    Timeout = 5,
+}
+
+impl Outcome {
+    /// All outcomes in code order.
+    pub const ALL: [Outcome; 6] =
+        [Outcome::Running, Outcome::Success, Outcome::Collision, Outcome::Offroad, Outcome::Spin, Outcome::Timeout];
+
+    /// Lower-case name (`"collision"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Running => "running",
+            Outcome::Success => "success",
+            Outcome::Collision => "collision",
+            Outcome::Offroad => "offroad",
+            Outcome::Spin => "spin",
+            Outcome::Timeout => "timeout",
+        }
+    }
+
+    /// +1 for success, −1 for a failure, 0 otherwise: the sign of R_term.
+    pub fn terminal_sign(self) -> f64 {
+        match self {
+            Outcome::Success => 1.0,
+            Outcome::Collision | Outcome::Offroad | Outcome::Spin => -1.0,
+            Outcome::Running | Outcome::Timeout => 0.0,
+        }
+    }
+
+    /// True for outcomes that end the MDP (not the timeout's truncation).
+    pub fn is_terminal(self) -> bool {
+        !matches!(self, Outcome::Running | Outcome::Timeout)
+    }
+}
+
+/// Termination thresholds (the paper's).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TerminationParams {
+    /// |β| above this is a spin [rad] (37°, the road wheels' steering limit).
+    pub spin_side_slip: f64,
+    /// |β| below this counts as grip [rad] (1°).
+    pub grip_side_slip: f64,
+    /// Consecutive grip steps after the kick needed for success (100 = 5 s).
+    pub grip_steps: u32,
+    /// Speed below which the car counts as standing still [m/s].
+    pub standstill_speed: f64,
+    /// Episode length limit [s].
+    pub timeout: f64,
+}
+
+impl Default for TerminationParams {
+    fn default() -> Self {
+        Self {
+            spin_side_slip: 37f64.to_radians(),
+            grip_side_slip: 1f64.to_radians(),
+            grip_steps: 100,
+            standstill_speed: 0.1,
+            timeout: 30.0,
+        }
+    }
+}
+
+impl TerminationParams {
+    /// Checks the settings (prefix `termination.`).
+    pub fn validate(&self) -> Result<()> {
+        within("termination.spin_side_slip", self.spin_side_slip, 1e-6, std::f64::consts::PI)?;
+        within("termination.grip_side_slip", self.grip_side_slip, 0.0, self.spin_side_slip)?;
+        positive("termination.standstill_speed", self.standstill_speed)?;
+        positive("termination.timeout", self.timeout)
+    }
+}
+
+/// What the termination rule looks at after a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EndChecks {
+    /// Footprint intersects an obstacle.
+    pub collided: bool,
+    /// A footprint corner is off the road.
+    pub off_road: bool,
+    /// |β| [rad] as observed.
+    pub side_slip: f64,
+    /// Consecutive grip steps since the kick.
+    pub grip_steps: u32,
+    /// The rear of the car is beyond every obstacle.
+    pub passed_obstacles: bool,
+    /// Speed [m/s].
+    pub speed: f64,
+    /// Episode time [s].
+    pub time: f64,
+}
+
+impl TerminationParams {
+    /// The outcome, failures first: collision, off-road, spin, then success, timeout.
+    pub fn outcome(&self, c: &EndChecks) -> Outcome {
+        if c.collided {
+            Outcome::Collision
+        } else if c.off_road {
+            Outcome::Offroad
+        } else if c.side_slip.abs() > self.spin_side_slip {
+            Outcome::Spin
+        } else if c.grip_steps >= self.grip_steps && (c.passed_obstacles || c.speed < self.standstill_speed) {
+            Outcome::Success
+        } else if c.time >= self.timeout - 1e-9 {
+            Outcome::Timeout
+        } else {
+            Outcome::Running
+        }
+    }
+}

@@ -1,0 +1,210 @@
+//! The benchmark's random scenario: the kick plate's impulse and direction, and the
+//! static obstacles beyond it, sampled per episode from the env's own RNG stream.
+//!
+//! Sampling always draws the same numbers in the same order, whatever is pinned, so
+//! pinning one element (say the kick) leaves the others as they would have been.
+
+use crate::error::{invalid, non_negative, positive, Result, SimError};
+use crate::road::RoadParams;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// How scenarios are drawn. Defaults are the benchmark's (SPEC §3); the kick-impulse
+/// range is calibrated (see the crate docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScenarioParams {
+    /// Ego speed at reset [m/s] (70 km/h).
+    pub initial_speed: f64,
+    /// Lane the ego starts in; `None` is the centre lane.
+    pub ego_lane: Option<usize>,
+    /// Position of the kick plate along the road [m]; the ego's centre of gravity
+    /// starts at x = 0.
+    pub kick_plate_x: f64,
+    /// Duration of the kick's lateral force pulse [s].
+    pub kick_duration: f64,
+    /// Smallest kick impulse magnitude [N·s].
+    pub kick_impulse_min: f64,
+    /// Largest kick impulse magnitude [N·s]. Raising it makes more kicks
+    /// unrecoverable.
+    pub kick_impulse_max: f64,
+    /// Fewest obstacles per episode.
+    pub min_obstacles: usize,
+    /// Most obstacles per episode (< lanes, so a lane is always open).
+    pub max_obstacles: usize,
+    /// Nearest obstacle face beyond the kick plate [m].
+    pub obstacle_distance_min: f64,
+    /// Farthest obstacle face beyond the kick plate [m].
+    pub obstacle_distance_max: f64,
+    /// Obstacle length along the road [m].
+    pub obstacle_length: f64,
+    /// Obstacle width across the road [m].
+    pub obstacle_width: f64,
+}
+
+impl Default for ScenarioParams {
+    fn default() -> Self {
+        Self {
+            initial_speed: 70.0 / 3.6,
+            ego_lane: None,
+            kick_plate_x: 15.0,
+            kick_duration: 0.1,
+            kick_impulse_min: 700.0,
+            kick_impulse_max: 1500.0,
+            min_obstacles: 1,
+            max_obstacles: 2,
+            obstacle_distance_min: 30.0,
+            obstacle_distance_max: 70.0,
+            obstacle_length: 4.5,
+            obstacle_width: 1.8,
+        }
+    }
+}
+
+/// One obstacle: its face toward the ego `distance` [m] beyond the kick plate,
+/// centred in `lane`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstaclePlacement {
+    /// Distance of the near face beyond the kick plate [m].
+    pub distance: f64,
+    /// Lane index (0 = rightmost).
+    pub lane: usize,
+}
+
+/// A drawn scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Signed kick impulse [N·s]: positive pushes the rear to the left (the car yaws
+    /// clockwise); 0 is no kick.
+    pub kick_impulse: f64,
+    /// The obstacles.
+    pub obstacles: Vec<ObstaclePlacement>,
+    /// The ego's starting lane.
+    pub ego_lane: usize,
+}
+
+/// Elements of a scenario fixed for one reset; `None` elements are drawn.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScenarioPin {
+    /// Signed kick impulse [N·s] (0 = no kick).
+    pub kick_impulse: Option<f64>,
+    /// The obstacle list (may be empty).
+    pub obstacles: Option<Vec<ObstaclePlacement>>,
+    /// The ego's starting lane.
+    pub ego_lane: Option<usize>,
+}
+
+impl ScenarioParams {
+    /// Checks the settings against the road (prefix `scenario.`).
+    pub fn validate(&self, road: &RoadParams) -> Result<()> {
+        positive("scenario.initial_speed", self.initial_speed)?;
+        if self.initial_speed > 40.0 {
+            return Err(invalid("scenario.initial_speed", "must be <= 40 m/s, the simulator's validated range"));
+        }
+        if let Some(lane) = self.ego_lane {
+            if lane >= road.lanes {
+                return Err(invalid("scenario.ego_lane", format!("lane {lane} does not exist on a {}-lane road", road.lanes)));
+            }
+        }
+        non_negative("scenario.kick_plate_x", self.kick_plate_x)?;
+        positive("scenario.kick_duration", self.kick_duration)?;
+        non_negative("scenario.kick_impulse_min", self.kick_impulse_min)?;
+        non_negative("scenario.kick_impulse_max", self.kick_impulse_max)?;
+        if self.kick_impulse_min > self.kick_impulse_max {
+            return Err(invalid("scenario.kick_impulse_min", "must not exceed scenario.kick_impulse_max"));
+        }
+        if self.max_obstacles >= road.lanes {
+            return Err(invalid(
+                "scenario.max_obstacles",
+                format!("must be fewer than the {} lanes, so one lane stays open", road.lanes),
+            ));
+        }
+        if self.min_obstacles > self.max_obstacles {
+            return Err(invalid("scenario.min_obstacles", "must not exceed scenario.max_obstacles"));
+        }
+        non_negative("scenario.obstacle_distance_min", self.obstacle_distance_min)?;
+        non_negative("scenario.obstacle_distance_max", self.obstacle_distance_max)?;
+        if self.obstacle_distance_min > self.obstacle_distance_max {
+            return Err(invalid("scenario.obstacle_distance_min", "must not exceed scenario.obstacle_distance_max"));
+        }
+        positive("scenario.obstacle_length", self.obstacle_length)?;
+        positive("scenario.obstacle_width", self.obstacle_width)?;
+        if self.obstacle_width > road.lane_width {
+            return Err(invalid("scenario.obstacle_width", "must fit in a lane"));
+        }
+        Ok(())
+    }
+
+    /// Draws a scenario, then applies `pin`.
+    pub fn sample<R: Rng>(&self, road: &RoadParams, rng: &mut R, pin: Option<&ScenarioPin>) -> Scenario {
+        let magnitude = self.kick_impulse_min + (self.kick_impulse_max - self.kick_impulse_min) * rng.random::<f64>();
+        let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+        let count = rng.random_range(self.min_obstacles..=self.max_obstacles);
+        // Partial Fisher–Yates: the first `count` entries are distinct uniform lanes.
+        let mut lanes: Vec<usize> = (0..road.lanes).collect();
+        for i in 0..self.max_obstacles {
+            let j = rng.random_range(i..road.lanes);
+            lanes.swap(i, j);
+        }
+        let distances: Vec<f64> = (0..self.max_obstacles)
+            .map(|_| self.obstacle_distance_min + (self.obstacle_distance_max - self.obstacle_distance_min) * rng.random::<f64>())
+            .collect();
+        let obstacles = (0..count).map(|i| ObstaclePlacement { distance: distances[i], lane: lanes[i] }).collect();
+        let mut scenario = Scenario {
+            kick_impulse: sign * magnitude,
+            obstacles,
+            ego_lane: self.ego_lane.unwrap_or_else(|| road.centre_lane()),
+        };
+        if let Some(pin) = pin {
+            if let Some(j) = pin.kick_impulse {
+                scenario.kick_impulse = j;
+            }
+            if let Some(obstacles) = &pin.obstacles {
+                scenario.obstacles = obstacles.clone();
+            }
+            if let Some(lane) = pin.ego_lane {
+                scenario.ego_lane = lane;
+            }
+        }
+        scenario
+    }
+}
+
+impl ScenarioPin {
+    /// Checks the pinned elements against the road; `env` names the env in errors.
+    pub fn validate(&self, road: &RoadParams, env: Option<usize>) -> Result<()> {
+        let bad = |field: String, reason: String| SimError::InvalidScenario { env, field, reason };
+        if let Some(j) = self.kick_impulse {
+            if !j.is_finite() {
+                return Err(bad("kick_impulse".into(), format!("must be finite, got {j}")));
+            }
+        }
+        if let Some(lane) = self.ego_lane {
+            if lane >= road.lanes {
+                return Err(bad("ego_lane".into(), format!("is {lane}, the road has lanes 0..{}", road.lanes - 1)));
+            }
+        }
+        if let Some(obstacles) = &self.obstacles {
+            if obstacles.len() >= road.lanes {
+                return Err(bad(
+                    "obstacles".into(),
+                    format!("has {} obstacles, at most {} fit a {}-lane road with one lane open", obstacles.len(), road.lanes - 1, road.lanes),
+                ));
+            }
+            for (i, o) in obstacles.iter().enumerate() {
+                if o.lane >= road.lanes {
+                    return Err(bad(format!("obstacles[{i}].lane"), format!("is {}, the road has lanes 0..{}", o.lane, road.lanes - 1)));
+                }
+                if !o.distance.is_finite() || o.distance < 0.0 {
+                    return Err(bad(format!("obstacles[{i}].distance"), format!("must be finite and >= 0, got {}", o.distance)));
+                }
+                if obstacles[..i].iter().any(|p| p.lane == o.lane) {
+                    return Err(bad(format!("obstacles[{i}].lane"), format!("lane {} already has an obstacle", o.lane)));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,192 @@
+//! The double-track vehicle: body, four wheels with their own spin, steering, and the
+//! sub-step integrator that ties them together.
+//!
+//! One sub-step: the steering actuator moves; the wheel loads follow from the
+//! accelerations of the previous sub-step (quasi-static transfer; the one-sub-step
+//! lag breaks the algebraic loop loads → forces → accelerations → loads); each tire's
+//! slips give its forces; the wheel spins advance implicitly (see [`crate::wheel`]);
+//! the body advances by symplectic Euler with its velocity kept in the world frame, so
+//! the frame rotation adds no energy.
+
+use crate::aero::AeroParams;
+use crate::chassis::{ChassisParams, WHEELS};
+use crate::fastmath::{atan, sin_cos};
+use crate::powertrain::{wheel_torques, PowertrainParams};
+use crate::steering::SteeringParams;
+use crate::tire::{combined_force, TireForce, TireParams};
+use crate::wheel::{advance_spin, WheelParams};
+use serde::{Deserialize, Serialize};
+
+/// Every parameter of the car. `Default` is the benchmark's BMW 320i.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Mass, inertia, geometry, load transfer.
+    pub chassis: ChassisParams,
+    /// Wheel radius and spin inertia.
+    pub wheel: WheelParams,
+    /// Magic Formula coefficients, the same on all four tires.
+    pub tire: TireParams,
+    /// Drive, brakes, rolling resistance.
+    pub powertrain: PowertrainParams,
+    /// Steering actuator.
+    pub steering: SteeringParams,
+    /// Aerodynamic drag.
+    pub aero: AeroParams,
+    /// Slip computation (low-speed regularisation).
+    pub slip: SlipParams,
+}
+
+/// How slips are computed near standstill.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SlipParams {
+    /// Floor of the speed that divides the slip velocities [m/s]. Below it slips grow
+    /// linearly with the slip velocity instead of jumping to ±1, which keeps the body
+    /// modes at standstill (time constant ≈ m·v_floor/ΣK) resolvable by the sub-step.
+    /// Lowering it sharpens low-speed behaviour and needs a smaller sub-step.
+    pub speed_floor: f64,
+}
+
+impl Default for SlipParams {
+    fn default() -> Self {
+        Self { speed_floor: 1.0 }
+    }
+}
+
+/// The driver's commands during a sub-step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriverInput {
+    /// Pedal in [−1, 1]: positive throttle fraction, negative brake fraction.
+    pub pedal: f64,
+    /// Commanded steering-wheel rate [rad/s] (the actuator bounds it).
+    pub steer_rate: f64,
+}
+
+/// State of the car. Positions and velocities are in the road (world) frame: x along
+/// the road, y to its left, yaw counter-clockwise from the road direction.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VehicleState {
+    /// Centre of gravity position along the road [m].
+    pub x: f64,
+    /// Centre of gravity position across the road, left positive [m].
+    pub y: f64,
+    /// Heading [rad].
+    pub yaw: f64,
+    /// Centre of gravity velocity along the road [m/s].
+    pub vx: f64,
+    /// Centre of gravity velocity across the road [m/s].
+    pub vy: f64,
+    /// Yaw rate [rad/s].
+    pub yaw_rate: f64,
+    /// Wheel spin rates [rad/s], order of [`WHEELS`].
+    pub wheel_speed: [f64; 4],
+    /// Steering-wheel angle [rad].
+    pub steer_wheel_angle: f64,
+    /// Longitudinal acceleration at the centre of gravity in the body frame, as an
+    /// accelerometer reads it, over the last sub-step [m/s²].
+    pub a_long: f64,
+    /// Lateral acceleration likewise (v̇_lat + v_long·yaw rate) [m/s²].
+    pub a_lat: f64,
+}
+
+/// Tire loads and forces of one sub-step, for diagnostics and tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SubstepForces {
+    /// Vertical loads [N].
+    pub loads: [f64; 4],
+    /// Forces in each wheel's frame.
+    pub tires: [TireForce; 4],
+}
+
+impl VehicleState {
+    /// The car at the centre of gravity position (x, y), heading along the road at
+    /// `speed` [m/s], wheels rolling, steering centred, unaccelerated.
+    pub fn rolling(x: f64, y: f64, speed: f64, radius: f64) -> Self {
+        Self {
+            x,
+            y,
+            vx: speed,
+            wheel_speed: [speed / radius; 4],
+            ..Self::default()
+        }
+    }
+
+    /// Velocity in the body frame (v_long, v_lat) [m/s].
+    pub fn body_velocity(&self) -> (f64, f64) {
+        let (s, c) = self.yaw.sin_cos();
+        (c * self.vx + s * self.vy, -s * self.vx + c * self.vy)
+    }
+
+    /// Speed of the centre of gravity [m/s].
+    pub fn speed(&self) -> f64 {
+        self.vx.hypot(self.vy)
+    }
+
+    /// Kinetic energy of body and wheels [J].
+    pub fn kinetic_energy(&self, p: &VehicleParams) -> f64 {
+        let body = 0.5 * p.chassis.mass * (self.vx * self.vx + self.vy * self.vy)
+            + 0.5 * p.chassis.yaw_inertia * self.yaw_rate * self.yaw_rate;
+        let wheels: f64 = self.wheel_speed.iter().map(|w| 0.5 * p.wheel.spin_inertia * w * w).sum();
+        body + wheels
+    }
+
+    /// Advances the car by `dt` [s] on a road of friction factor `mu`, with an external
+    /// force `rear_lateral_force` [N] along the road's y axis on the rear contact
+    /// patches (the kick plate).
+    pub fn substep(
+        &mut self,
+        p: &VehicleParams,
+        input: DriverInput,
+        rear_lateral_force: f64,
+        mu: f64,
+        dt: f64,
+    ) -> SubstepForces {
+        let c = &p.chassis;
+        let radius = p.wheel.radius;
+        self.steer_wheel_angle = p.steering.advance(self.steer_wheel_angle, input.steer_rate, dt);
+        let (sin_d, cos_d) = sin_cos(p.steering.road_wheel_angle(self.steer_wheel_angle));
+        let (sin_y, cos_y) = sin_cos(self.yaw);
+        let u = cos_y * self.vx + sin_y * self.vy;
+        let v = -sin_y * self.vx + cos_y * self.vy;
+        let r = self.yaw_rate;
+
+        let loads = c.wheel_loads(self.a_long, self.a_lat);
+        let torques = wheel_torques(&p.powertrain, input.pedal, &self.wheel_speed, &loads, radius);
+        let mut out = SubstepForces { loads, ..SubstepForces::default() };
+        let (mut fx, mut fy, mut mz) = (0.0, 0.0, 0.0);
+        for (i, wheel) in WHEELS.iter().enumerate() {
+            let (px, py) = c.wheel_position(*wheel);
+            let (s, co) = if wheel.is_front() { (sin_d, cos_d) } else { (0.0, 1.0) };
+            let (cu, cv) = (u - r * py, v + r * px);
+            let (wu, wv) = (co * cu + s * cv, co * cv - s * cu);
+            let denom = wu.abs().max(p.slip.speed_floor);
+            let kappa = (radius * self.wheel_speed[i] - wu) / denom;
+            let alpha = atan(wv / denom);
+            let f = combined_force(&p.tire, kappa, alpha, loads[i], mu);
+            let (bx, by) = (co * f.fx - s * f.fy, s * f.fx + co * f.fy);
+            fx += bx;
+            fy += by;
+            mz += px * by - py * bx;
+            self.wheel_speed[i] =
+                advance_spin(&p.wheel, self.wheel_speed[i], torques[i], f.fx, f.dfx_dkappa * radius / denom, dt);
+            out.tires[i] = f;
+        }
+        // The kick plate pushes both rear patches alike: a force at the rear axle centre.
+        let (kx, ky) = (rear_lateral_force * sin_y, rear_lateral_force * cos_y);
+        let (dx, dy) = p.aero.drag(u, v);
+        fx += kx + dx;
+        fy += ky + dy;
+        mz -= c.cg_to_rear_axle * ky;
+
+        self.a_long = fx / c.mass;
+        self.a_lat = fy / c.mass;
+        self.vx += (cos_y * self.a_long - sin_y * self.a_lat) * dt;
+        self.vy += (sin_y * self.a_long + cos_y * self.a_lat) * dt;
+        self.yaw_rate += mz / c.yaw_inertia * dt;
+        self.x += self.vx * dt;
+        self.y += self.vy * dt;
+        self.yaw += self.yaw_rate * dt;
+        out
+    }
+}
