@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 use vehicle_sim::{BatchSim, SimConfig, StepBuffers};
 
 fn measure(num_envs: usize, threads: usize, budget: Duration) -> f64 {
-    let mut sim = BatchSim::new(num_envs, 0, SimConfig::default()).and_then(|s| s.with_threads(threads)).expect("valid");
+    let mut sim =
+        BatchSim::new(num_envs, 0, SimConfig::default()).and_then(|s| s.with_threads(threads)).expect("valid");
     let mut buffers = StepBuffers::new(num_envs, sim.observation_size());
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
     let actions: Vec<Vec<f32>> =

@@ -19,7 +19,8 @@ fn run(config: &SimConfig, episodes: usize, policy: Option<&CounterSteer>, no_ob
             let mut env = Env::new(config.clone(), 0, i).expect("valid config");
             if no_obstacles {
                 let drawn = env.scenario().clone();
-                let pin = ScenarioPin { kick_impulse: Some(drawn.kick_impulse), obstacles: Some(Vec::new()), ego_lane: None };
+                let pin =
+                    ScenarioPin { kick_impulse: Some(drawn.kick_impulse), obstacles: Some(Vec::new()), ego_lane: None };
                 env.reseed(0);
                 env.reset(Some(&pin)).expect("valid pin");
             }
@@ -53,7 +54,9 @@ fn print_row(name: &str, table: &[usize; 6], episodes: usize) {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let flag = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse::<f64>().ok());
+    let flag = |name: &str| {
+        args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse::<f64>().ok())
+    };
     let episodes = flag("--episodes").map_or(1000, |v| v as usize);
     let mut config = SimConfig::default();
     if let Some(j) = flag("--kick-min") {

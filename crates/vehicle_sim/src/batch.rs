@@ -195,17 +195,8 @@ impl BatchSim {
             .zip(obs.chunks_mut(k).zip(final_obs.chunks_mut(k)))
             .zip(reward_terms.chunks_mut(4).zip(reward.iter_mut()))
             .zip(terminated.iter_mut().zip(truncated.iter_mut()).zip(outcome.iter_mut()))
-            .map(|(((((env, pin), action), (obs, final_obs)), (terms, reward)), ((terminated, truncated), outcome))| Row {
-                env,
-                pin,
-                action,
-                obs,
-                final_obs,
-                terms,
-                reward,
-                terminated,
-                truncated,
-                outcome,
+            .map(|(((((env, pin), action), (obs, final_obs)), (terms, reward)), ((terminated, truncated), outcome))| {
+                Row { env, pin, action, obs, final_obs, terms, reward, terminated, truncated, outcome }
             })
             .collect();
         match pool {

@@ -18,12 +18,15 @@ use rand_pcg::Pcg64;
 use std::sync::Arc;
 
 /// The kick plate's pulse: armed until the rear axle crosses the plate, then a
-/// constant force for a whole number of sub-steps, so the impulse is exact.
+/// constant force for the pulse duration. The crossing is located within its
+/// sub-step and each sub-step gets the force times its overlap with the pulse, so
+/// the impulse is exact and its timing does not depend on the sub-step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct KickPulse {
     triggered: bool,
-    substeps_left: u32,
-    force: f64,
+    /// Time since the pulse began, at the start of the coming sub-step [s]; negative
+    /// while the crossing lies within it.
+    elapsed: f64,
 }
 
 /// What one step produced (the observation is in [`Env::observation`]).
@@ -180,23 +183,27 @@ impl Env {
         Step { reward: terms.total(&c.reward), terms, outcome }
     }
 
-    /// The kick force for the coming sub-step [N], arming the pulse when the rear
-    /// axle crosses the plate.
+    /// The mean kick force over the coming sub-step [N], arming the pulse when the
+    /// rear axle will cross the plate within it.
     fn kick_force(&mut self, dt: f64) -> f64 {
         let c = &self.config;
+        let duration = c.scenario.kick_duration;
         if !self.kick.triggered {
-            let rear_axle_x = self.state.x - c.vehicle.chassis.cg_to_rear_axle * self.state.yaw.cos();
-            if rear_axle_x < c.scenario.kick_plate_x {
+            let s = &self.state;
+            let l_r = c.vehicle.chassis.cg_to_rear_axle;
+            let (sin_y, cos_y) = s.yaw.sin_cos();
+            let rear_x = s.x - l_r * cos_y;
+            let rear_vx = s.vx + l_r * sin_y * s.yaw_rate;
+            if rear_x + rear_vx.max(0.0) * dt < c.scenario.kick_plate_x {
                 return 0.0;
             }
-            let n = (c.scenario.kick_duration / dt).round().max(1.0);
-            self.kick = KickPulse { triggered: true, substeps_left: n as u32, force: self.scenario.kick_impulse / (n * dt) };
+            let lead = if rear_vx > 0.0 { ((c.scenario.kick_plate_x - rear_x) / rear_vx).clamp(0.0, dt) } else { 0.0 };
+            self.kick = KickPulse { triggered: true, elapsed: -lead };
         }
-        if self.kick.substeps_left == 0 {
-            return 0.0;
-        }
-        self.kick.substeps_left -= 1;
-        self.kick.force
+        let start = self.kick.elapsed;
+        self.kick.elapsed += dt;
+        let overlap = ((start + dt).min(duration) - start.max(0.0)).max(0.0);
+        self.scenario.kick_impulse / duration * overlap / dt
     }
 
     fn footprint_pose(&self) -> Isometry<f64> {

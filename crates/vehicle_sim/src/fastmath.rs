@@ -35,21 +35,46 @@ fn horner(lead: f64, x: f64, c: &[f64]) -> f64 {
     c.iter().fold(lead, |acc, &k| acc * x + k)
 }
 
-/// Arc tangent [rad], odd, in (−π/2, π/2).
+/// Arc tangent [rad], odd, in (−π/2, π/2). Branch-free range reduction (one
+/// division) so that it pipelines across the four wheels.
 #[inline]
 pub fn atan(x: f64) -> f64 {
     let a = x.abs();
-    let (base, t, low) = if a > TAN_3PI_8 {
-        (FRAC_PI_2, -1.0 / a, PIO2_LO)
-    } else if a > 0.66 {
-        (FRAC_PI_4, (a - 1.0) / (a + 1.0), 0.5 * PIO2_LO)
+    let big = a > TAN_3PI_8;
+    let mid = a > 0.66;
+    // big: atan(a) = π/2 + atan(−1/a); mid: π/4 + atan((a − 1)/(a + 1)).
+    let num = if big {
+        -1.0
+    } else if mid {
+        a - 1.0
     } else {
-        (0.0, a, 0.0)
+        a
     };
+    let den = if big {
+        a
+    } else if mid {
+        a + 1.0
+    } else {
+        1.0
+    };
+    let base = if big {
+        FRAC_PI_2
+    } else if mid {
+        FRAC_PI_4
+    } else {
+        0.0
+    };
+    let low = if big {
+        PIO2_LO
+    } else if mid {
+        0.5 * PIO2_LO
+    } else {
+        0.0
+    };
+    let t = num / den;
     let z = t * t;
     let p = z * horner(0.0, z, &ATAN_P) / horner(1.0, z, &ATAN_Q);
-    let r = base + (t * p + t + low);
-    r.copysign(x)
+    (base + (t * p + t + low)).copysign(x)
 }
 
 const SIN: [f64; 6] = [

@@ -60,8 +60,7 @@ pub fn wheel_torques(
     let throttle = pedal.max(0.0);
     let brake = (-pedal).max(0.0);
     let rear_spin = 0.5 * (wheel_speed[2] + wheel_speed[3]);
-    let axle_torque = throttle
-        * p.max_drive_torque.min(p.max_drive_power / rear_spin.abs().max(POWER_LIMIT_MIN_SPIN));
+    let axle_torque = throttle * p.max_drive_torque.min(p.max_drive_power / rear_spin.abs().max(POWER_LIMIT_MIN_SPIN));
     let brake_front = brake * p.max_brake_torque * p.brake_front_share * 0.5;
     let brake_rear = brake * p.max_brake_torque * (1.0 - p.brake_front_share) * 0.5;
     let mut out = [WheelTorques::default(); 4];

@@ -49,8 +49,8 @@ impl Default for ScenarioParams {
             ego_lane: None,
             kick_plate_x: 15.0,
             kick_duration: 0.1,
-            kick_impulse_min: 700.0,
-            kick_impulse_max: 1500.0,
+            kick_impulse_min: 500.0,
+            kick_impulse_max: 1400.0,
             min_obstacles: 1,
             max_obstacles: 2,
             obstacle_distance_min: 30.0,
@@ -105,7 +105,10 @@ impl ScenarioParams {
         }
         if let Some(lane) = self.ego_lane {
             if lane >= road.lanes {
-                return Err(invalid("scenario.ego_lane", format!("lane {lane} does not exist on a {}-lane road", road.lanes)));
+                return Err(invalid(
+                    "scenario.ego_lane",
+                    format!("lane {lane} does not exist on a {}-lane road", road.lanes),
+                ));
             }
         }
         non_negative("scenario.kick_plate_x", self.kick_plate_x)?;
@@ -149,7 +152,10 @@ impl ScenarioParams {
             lanes.swap(i, j);
         }
         let distances: Vec<f64> = (0..self.max_obstacles)
-            .map(|_| self.obstacle_distance_min + (self.obstacle_distance_max - self.obstacle_distance_min) * rng.random::<f64>())
+            .map(|_| {
+                self.obstacle_distance_min
+                    + (self.obstacle_distance_max - self.obstacle_distance_min) * rng.random::<f64>()
+            })
             .collect();
         let obstacles = (0..count).map(|i| ObstaclePlacement { distance: distances[i], lane: lanes[i] }).collect();
         let mut scenario = Scenario {
@@ -190,18 +196,32 @@ impl ScenarioPin {
             if obstacles.len() >= road.lanes {
                 return Err(bad(
                     "obstacles".into(),
-                    format!("has {} obstacles, at most {} fit a {}-lane road with one lane open", obstacles.len(), road.lanes - 1, road.lanes),
+                    format!(
+                        "has {} obstacles, at most {} fit a {}-lane road with one lane open",
+                        obstacles.len(),
+                        road.lanes - 1,
+                        road.lanes
+                    ),
                 ));
             }
             for (i, o) in obstacles.iter().enumerate() {
                 if o.lane >= road.lanes {
-                    return Err(bad(format!("obstacles[{i}].lane"), format!("is {}, the road has lanes 0..{}", o.lane, road.lanes - 1)));
+                    return Err(bad(
+                        format!("obstacles[{i}].lane"),
+                        format!("is {}, the road has lanes 0..{}", o.lane, road.lanes - 1),
+                    ));
                 }
                 if !o.distance.is_finite() || o.distance < 0.0 {
-                    return Err(bad(format!("obstacles[{i}].distance"), format!("must be finite and >= 0, got {}", o.distance)));
+                    return Err(bad(
+                        format!("obstacles[{i}].distance"),
+                        format!("must be finite and >= 0, got {}", o.distance),
+                    ));
                 }
                 if obstacles[..i].iter().any(|p| p.lane == o.lane) {
-                    return Err(bad(format!("obstacles[{i}].lane"), format!("lane {} already has an obstacle", o.lane)));
+                    return Err(bad(
+                        format!("obstacles[{i}].lane"),
+                        format!("lane {} already has an obstacle", o.lane),
+                    ));
                 }
             }
         }

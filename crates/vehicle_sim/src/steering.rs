@@ -20,11 +20,7 @@ pub struct SteeringParams {
 
 impl Default for SteeringParams {
     fn default() -> Self {
-        Self {
-            max_wheel_angle: 450f64.to_radians(),
-            ratio: 450.0 / 37.0,
-            max_rate: 700f64.to_radians(),
-        }
+        Self { max_wheel_angle: 450f64.to_radians(), ratio: 450.0 / 37.0, max_rate: 700f64.to_radians() }
     }
 }
 

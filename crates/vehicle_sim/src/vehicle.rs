@@ -13,7 +13,7 @@ use crate::chassis::{ChassisParams, WHEELS};
 use crate::fastmath::{atan, sin_cos};
 use crate::powertrain::{wheel_torques, PowertrainParams};
 use crate::steering::SteeringParams;
-use crate::tire::{combined_force, TireForce, TireParams};
+use crate::tire::{combined_forces, TireForce, TireParams};
 use crate::wheel::{advance_spin, WheelParams};
 use serde::{Deserialize, Serialize};
 
@@ -103,13 +103,7 @@ impl VehicleState {
     /// The car at the centre of gravity position (x, y), heading along the road at
     /// `speed` [m/s], wheels rolling, steering centred, unaccelerated.
     pub fn rolling(x: f64, y: f64, speed: f64, radius: f64) -> Self {
-        Self {
-            x,
-            y,
-            vx: speed,
-            wheel_speed: [speed / radius; 4],
-            ..Self::default()
-        }
+        Self { x, y, vx: speed, wheel_speed: [speed / radius; 4], ..Self::default() }
     }
 
     /// Velocity in the body frame (v_long, v_lat) [m/s].
@@ -153,25 +147,35 @@ impl VehicleState {
 
         let loads = c.wheel_loads(self.a_long, self.a_lat);
         let torques = wheel_torques(&p.powertrain, input.pedal, &self.wheel_speed, &loads, radius);
-        let mut out = SubstepForces { loads, ..SubstepForces::default() };
-        let (mut fx, mut fy, mut mz) = (0.0, 0.0, 0.0);
+        // Slips of the four tires (wheel frame: u along the heading, w to its left).
+        let mut kappa = [0.0; 4];
+        let mut alpha = [0.0; 4];
+        let mut denom = [0.0; 4];
+        let mut steer = [(0.0, 1.0); 4];
         for (i, wheel) in WHEELS.iter().enumerate() {
             let (px, py) = c.wheel_position(*wheel);
             let (s, co) = if wheel.is_front() { (sin_d, cos_d) } else { (0.0, 1.0) };
             let (cu, cv) = (u - r * py, v + r * px);
             let (wu, wv) = (co * cu + s * cv, co * cv - s * cu);
-            let denom = wu.abs().max(p.slip.speed_floor);
-            let kappa = (radius * self.wheel_speed[i] - wu) / denom;
-            let alpha = atan(wv / denom);
-            let f = combined_force(&p.tire, kappa, alpha, loads[i], mu);
+            denom[i] = wu.abs().max(p.slip.speed_floor);
+            kappa[i] = (radius * self.wheel_speed[i] - wu) / denom[i];
+            alpha[i] = atan(wv / denom[i]);
+            steer[i] = (s, co);
+        }
+        let tires = combined_forces(&p.tire, &kappa, &alpha, &loads, mu);
+        let (mut fx, mut fy, mut mz) = (0.0, 0.0, 0.0);
+        for (i, wheel) in WHEELS.iter().enumerate() {
+            let (px, py) = c.wheel_position(*wheel);
+            let (s, co) = steer[i];
+            let f = tires[i];
             let (bx, by) = (co * f.fx - s * f.fy, s * f.fx + co * f.fy);
             fx += bx;
             fy += by;
             mz += px * by - py * bx;
             self.wheel_speed[i] =
-                advance_spin(&p.wheel, self.wheel_speed[i], torques[i], f.fx, f.dfx_dkappa * radius / denom, dt);
-            out.tires[i] = f;
+                advance_spin(&p.wheel, self.wheel_speed[i], torques[i], f.fx, f.slip_stiffness * radius / denom[i], dt);
         }
+        let out = SubstepForces { loads, tires };
         // The kick plate pushes both rear patches alike: a force at the rear axle centre.
         let (kx, ky) = (rear_lateral_force * sin_y, rear_lateral_force * cos_y);
         let (dx, dy) = p.aero.drag(u, v);

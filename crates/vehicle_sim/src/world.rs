@@ -61,9 +61,7 @@ impl World {
     /// True when a box of half extents `half` posed at `pose` intersects an obstacle.
     pub fn hits_obstacle(&self, pose: &Isometry<f64>, half: (f64, f64)) -> bool {
         let body = Cuboid::new(Vector::new(half.0, half.1));
-        self.obstacles
-            .iter()
-            .any(|o| matches!(intersection_test(pose, &body, o, &self.obstacle_shape), Ok(true)))
+        self.obstacles.iter().any(|o| matches!(intersection_test(pose, &body, o, &self.obstacle_shape), Ok(true)))
     }
 
     /// True when any corner of a box of half extents `half` at `pose` lies beyond a
