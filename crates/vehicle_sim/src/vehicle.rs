@@ -150,16 +150,17 @@ impl VehicleState {
         // Slips of the four tires (wheel frame: u along the heading, w to its left).
         let mut kappa = [0.0; 4];
         let mut alpha = [0.0; 4];
-        let mut denom = [0.0; 4];
+        let mut inv_denom = [0.0; 4];
         let mut steer = [(0.0, 1.0); 4];
         for (i, wheel) in WHEELS.iter().enumerate() {
             let (px, py) = c.wheel_position(*wheel);
             let (s, co) = if wheel.is_front() { (sin_d, cos_d) } else { (0.0, 1.0) };
             let (cu, cv) = (u - r * py, v + r * px);
             let (wu, wv) = (co * cu + s * cv, co * cv - s * cu);
-            denom[i] = wu.abs().max(p.slip.speed_floor);
-            kappa[i] = (radius * self.wheel_speed[i] - wu) / denom[i];
-            alpha[i] = atan(wv / denom[i]);
+            let inv = 1.0 / wu.abs().max(p.slip.speed_floor);
+            inv_denom[i] = inv;
+            kappa[i] = (radius * self.wheel_speed[i] - wu) * inv;
+            alpha[i] = atan(wv * inv);
             steer[i] = (s, co);
         }
         let tires = combined_forces(&p.tire, &kappa, &alpha, &loads, mu);
@@ -172,8 +173,14 @@ impl VehicleState {
             fx += bx;
             fy += by;
             mz += px * by - py * bx;
-            self.wheel_speed[i] =
-                advance_spin(&p.wheel, self.wheel_speed[i], torques[i], f.fx, f.slip_stiffness * radius / denom[i], dt);
+            self.wheel_speed[i] = advance_spin(
+                &p.wheel,
+                self.wheel_speed[i],
+                torques[i],
+                f.fx,
+                f.slip_stiffness * radius * inv_denom[i],
+                dt,
+            );
         }
         let out = SubstepForces { loads, tires };
         // The kick plate pushes both rear patches alike: a force at the rear axle centre.

@@ -40,9 +40,9 @@ pub struct WheelTorques {
 /// Advances the spin rate `omega` [rad/s] by `dt` [s] given the torques, the current
 /// tire force `fx` [N] and its stiffness `dfx_domega` [N·s/rad] (≥ 0).
 pub fn advance_spin(p: &WheelParams, omega: f64, torques: WheelTorques, fx: f64, dfx_domega: f64, dt: f64) -> f64 {
-    let inertia = p.spin_inertia + dt * p.radius * dfx_domega;
-    let free = omega + dt * (torques.drive - p.radius * fx) / inertia;
-    let stop = dt * torques.resist / inertia;
+    let step = dt / (p.spin_inertia + dt * p.radius * dfx_domega);
+    let free = omega + step * (torques.drive - p.radius * fx);
+    let stop = step * torques.resist;
     if free.abs() <= stop {
         0.0
     } else {
