@@ -6,12 +6,13 @@
 //! bit-identical for any thread count, and env i behaves the same in any batch size.
 
 use crate::config::{SimConfig, ACTION_SIZE};
-use crate::env::Env;
+use crate::env::{Env, EnvState};
 use crate::error::{invalid, Result, SimError};
 use crate::outcome::Outcome;
 use crate::scenario::ScenarioPin;
 use crate::sensor::RaySensor;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Mutable views of the per-step outputs, flat and row-major (env-major).
@@ -270,6 +271,63 @@ fn in_pool<R: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> R +
     match pool {
         Some(pool) => pool.install(work),
         None => work(),
+    }
+}
+
+/// The saved form of a batch (see [`BatchSim::save_state`]).
+#[derive(Serialize, Deserialize)]
+struct SavedBatch {
+    format: u32,
+    config: serde_json::Value,
+    envs: Vec<EnvState>,
+    pins: Vec<Option<ScenarioPin>>,
+}
+
+/// Version of the saved-state format.
+const SAVED_FORMAT: u32 = 1;
+
+impl BatchSim {
+    /// The whole dynamic state (every env's car, scenario, episode counters and RNG
+    /// stream, and the pins) as JSON text, for checkpoints that must resume exactly.
+    /// Floats are written in shortest round-trip form, so loading is bit-exact.
+    pub fn save_state(&self) -> String {
+        let saved = SavedBatch {
+            format: SAVED_FORMAT,
+            config: self.config.to_json(),
+            envs: self.envs.iter().map(Env::saved_state).collect(),
+            pins: self.pins.clone(),
+        };
+        serde_json::to_string(&saved).expect("plain data serialises")
+    }
+
+    /// Loads a state written by [`BatchSim::save_state`] from a batch of the same size
+    /// and configuration; on error nothing has changed.
+    pub fn load_state(&mut self, text: &str) -> Result<()> {
+        let saved: SavedBatch = serde_json::from_str(text)
+            .map_err(|e| SimError::SnapshotMismatch(format!("not a saved batch state: {e}")))?;
+        if saved.format != SAVED_FORMAT {
+            return Err(SimError::SnapshotMismatch(format!(
+                "format {} (this build reads {SAVED_FORMAT})",
+                saved.format
+            )));
+        }
+        if saved.config != self.config.to_json() {
+            return Err(SimError::SnapshotMismatch("it was saved with another configuration".into()));
+        }
+        if saved.envs.len() != self.num_envs() || saved.pins.len() != self.num_envs() {
+            return Err(SimError::SnapshotMismatch(format!(
+                "it holds {} envs, this batch has {}",
+                saved.envs.len(),
+                self.num_envs()
+            )));
+        }
+        let mut envs = self.envs.clone();
+        for (env, state) in envs.iter_mut().zip(saved.envs) {
+            env.load_state(state)?;
+        }
+        self.envs = envs;
+        self.pins = saved.pins;
+        Ok(())
     }
 }
 

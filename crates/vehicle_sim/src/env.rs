@@ -15,18 +15,33 @@ use crate::vehicle::{DriverInput, VehicleState};
 use crate::world::{footprint_corners, World};
 use parry2d_f64::math::{Isometry, Vector};
 use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// The kick plate's pulse: armed until the rear axle crosses the plate, then a
 /// constant force for the pulse duration. The crossing is located within its
 /// sub-step and each sub-step gets the force times its overlap with the pulse, so
 /// the impulse is exact and its timing does not depend on the sub-step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct KickPulse {
     triggered: bool,
     /// Time since the pulse began, at the start of the coming sub-step [s]; negative
     /// while the crossing lies within it.
     elapsed: f64,
+}
+
+/// Everything of an env that changes: what a saved state holds. The world is rebuilt
+/// from the scenario, the configuration comes from the batch it is loaded into.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct EnvState {
+    index: usize,
+    rng: Pcg64,
+    vehicle: VehicleState,
+    scenario: Scenario,
+    steps: u32,
+    kick: KickPulse,
+    grip_steps: u32,
+    obs: Vec<f32>,
 }
 
 /// What one step produced (the observation is in [`Env::observation`]).
@@ -45,11 +60,11 @@ pub struct Step {
 pub struct Env {
     config: Arc<SimConfig>,
     sensor: Arc<RaySensor>,
+    world: World,
     index: usize,
     rng: Pcg64,
     state: VehicleState,
     scenario: Scenario,
-    world: World,
     lane_y: f64,
     steps: u32,
     kick: KickPulse,
@@ -263,5 +278,44 @@ impl Env {
 
     pub(crate) fn shares_config(&self, config: &Arc<SimConfig>) -> bool {
         Arc::ptr_eq(&self.config, config) || *self.config == **config
+    }
+
+    /// Everything of this env that changes, as plain data.
+    pub(crate) fn saved_state(&self) -> EnvState {
+        EnvState {
+            index: self.index,
+            rng: self.rng.clone(),
+            vehicle: self.state.clone(),
+            scenario: self.scenario.clone(),
+            steps: self.steps,
+            kick: self.kick,
+            grip_steps: self.grip_steps,
+            obs: self.obs.clone(),
+        }
+    }
+
+    /// Takes over a saved state; the world and lane follow from its scenario.
+    pub(crate) fn load_state(&mut self, saved: EnvState) -> Result<()> {
+        let c = &self.config;
+        let pin = ScenarioPin {
+            kick_impulse: Some(saved.scenario.kick_impulse),
+            obstacles: Some(saved.scenario.obstacles.clone()),
+            ego_lane: Some(saved.scenario.ego_lane),
+        };
+        pin.validate(&c.road, Some(self.index))?;
+        if saved.obs.len() != c.observation_size() {
+            return Err(SimError::SnapshotMismatch(format!("env {} has a different observation size", self.index)));
+        }
+        self.world = World::new(&c.road, &c.scenario, &saved.scenario);
+        self.lane_y = c.road.lane_centre(saved.scenario.ego_lane);
+        self.index = saved.index;
+        self.rng = saved.rng;
+        self.state = saved.vehicle;
+        self.scenario = saved.scenario;
+        self.steps = saved.steps;
+        self.kick = saved.kick;
+        self.grip_steps = saved.grip_steps;
+        self.obs = saved.obs;
+        Ok(())
     }
 }

@@ -65,7 +65,7 @@ pub struct DriverInput {
 
 /// State of the car. Positions and velocities are in the road (world) frame: x along
 /// the road, y to its left, yaw counter-clockwise from the road direction.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct VehicleState {
     /// Centre of gravity position along the road [m].
     pub x: f64,
