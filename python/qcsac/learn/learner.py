@@ -1,0 +1,167 @@
+"""One gradient step of every method, top to bottom (Algorithm 1 lines 17–23).
+
+- Critics (all but BC): J_Q = Σ_i E_B[(Q_θi(s, a) − r − γ(1 − d)(min_j Q⁻_j(s', a') − α log π(a'|s')))²]
+  over B = B_RL (∪ B_BC with QNfD).
+- Actor: J_SAC = E_B_RL[α log π(ã|s) − min_i Q_θi(s, ã)] plus the method's demonstration
+  term: QC-SAC's C-weighted L1 (QCO), BC-SAC's −λ·log π(a_E|s_E); BC alone minimises
+  the L1 between its mean action and a_E. The critics are frozen for the actor loss.
+- Temperature: J(α) = E_B_RL[−α (log π(ã|s) + H̄)].
+- Target critics: θ̄ ← τθ + (1 − τ)θ̄.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+
+from qcsac.learn.networks import Actor, TwinCritic
+from qcsac.learn.qco import l1_per_row, q_compared_weight, qco_bc_loss
+from qcsac.learn.qnfd import critic_batch
+from qcsac.learn.settings import TrainSettings
+from qcsac.learn.transitions import Batch
+
+STAT_NAMES = ("critic_loss", "actor_loss", "alpha", "mean_c", "nonzero_c")
+"""What :meth:`Learner.update` accumulates, in this order."""
+
+
+class Learner:
+    """Networks, optimisers and the update of one method."""
+
+    def __init__(
+        self, settings: TrainSettings, observation_size: int, action_size: int, obs_scale: np.ndarray | None = None
+    ) -> None:
+        self.settings = settings
+        device = torch.device(settings.device)
+        self.device = device
+        torch.manual_seed(settings.seed)
+        self.actor = Actor(observation_size, action_size, settings.hidden, obs_scale).to(device)
+        self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=settings.lr, fused=True)
+        self.critic = TwinCritic(observation_size, action_size, settings.hidden, obs_scale).to(device)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=settings.lr, fused=True)
+        self.log_alpha = torch.tensor(float(np.log(settings.initial_alpha)), device=device, requires_grad=True)
+        self.alpha_optim = torch.optim.Adam([self.log_alpha], lr=settings.lr, fused=True)
+        self.generator = torch.Generator(device=device)
+        self.generator.manual_seed(settings.seed)
+        self.stats = torch.zeros(len(STAT_NAMES), dtype=torch.float64)
+        self.updates_since_read = 0
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        """Actions for a batch of observations: sampled from π, or its mean."""
+        x = torch.as_tensor(obs, device=self.device)
+        if deterministic:
+            action = self.actor.mean_action(x)
+        else:
+            action, _ = self.actor.sample(x, self.generator)
+        return action.cpu().numpy()
+
+    def update(self, rl: Batch | None, demo: Batch | None) -> None:
+        """One gradient step on B_RL (``rl``) and B_BC (``demo``)."""
+        s = self.settings
+        if not s.uses_critics:
+            if demo is None:
+                raise ValueError("BC needs a demonstration batch")
+            loss = l1_per_row(self.actor.mean_action(demo.obs), demo.action).mean()
+            self._step(self.actor_optim, loss)
+            self._accumulate(torch.zeros(()), loss.detach(), torch.zeros(()), torch.zeros(()), torch.zeros(()))
+            return
+        if rl is None:
+            raise ValueError(f"{s.method} needs a replay batch")
+        alpha = self.log_alpha.exp().detach()
+        qco_demo = demo if s.uses_qco else None
+
+        # Critics on B = B_RL (∪ B_BC); one target pass also gives QCO's Q⁻(s_d, a_d).
+        batch = critic_batch(rl, demo, s.uses_qnfd)
+        n = len(batch)
+        with torch.no_grad():
+            next_action, next_log_prob = self.actor.sample(batch.next_obs, self.generator)
+            target_obs, target_action = batch.next_obs, next_action
+            if qco_demo is not None:
+                target_obs = torch.cat([target_obs, qco_demo.obs])
+                target_action = torch.cat([target_action, qco_demo.action])
+            q_target = self.critic_target.min_q(target_obs, target_action)
+            soft_next = q_target[:n] - alpha * next_log_prob
+            y = batch.reward + s.gamma * (1.0 - batch.done) * soft_next
+            q_target_demo = q_target[n:]
+        q = self.critic(batch.obs, batch.action)
+        critic_loss = (q - y.unsqueeze(0)).pow(2).mean(dim=1).sum()
+        self._step(self.critic_optim, critic_loss)
+
+        # Actor on B_RL (and B_BC for the demonstration term), critics frozen.
+        m = len(rl)
+        actor_obs = rl.obs if qco_demo is None else torch.cat([rl.obs, qco_demo.obs])
+        self.critic.requires_grad_(False)
+        action, log_prob = self.actor.sample(actor_obs, self.generator)
+        q_pi = self.critic.min_q(actor_obs, action)
+        self.critic.requires_grad_(True)
+        actor_loss = (alpha * log_prob[:m] - q_pi[:m]).mean()
+        mean_c = torch.zeros(())
+        nonzero_c = torch.zeros(())
+        if qco_demo is not None:
+            weight = q_compared_weight(q_target_demo, q_pi[m:])
+            actor_loss = actor_loss + qco_bc_loss(weight, action[m:], qco_demo.action)
+            mean_c = weight.mean()
+            nonzero_c = (weight > 0).float().mean()
+        elif s.method == "bcsac":
+            if demo is None:
+                raise ValueError("BC-SAC needs a demonstration batch")
+            actor_loss = actor_loss - s.bc_lambda * self.actor.log_prob(demo.obs, demo.action).mean()
+        self._step(self.actor_optim, actor_loss)
+
+        alpha_loss = -(self.log_alpha * (log_prob[:m].detach() + s.target_entropy)).mean()
+        self._step(self.alpha_optim, alpha_loss)
+
+        with torch.no_grad():
+            torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), s.tau)
+        self._accumulate(critic_loss.detach(), actor_loss.detach(), alpha, mean_c.detach(), nonzero_c)
+
+    @staticmethod
+    def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+
+    def _accumulate(self, *values: torch.Tensor) -> None:
+        self.stats += torch.stack([v.to(torch.float64).reshape(()) for v in values])
+        self.updates_since_read += 1
+
+    def read_stats(self) -> dict[str, float]:
+        """Means of the update statistics since the last read (NaN when there were none)."""
+        n = self.updates_since_read
+        values = (self.stats / n).tolist() if n else [float("nan")] * len(STAT_NAMES)
+        self.stats.zero_()
+        self.updates_since_read = 0
+        return dict(zip(STAT_NAMES, values))
+
+    @property
+    def alpha(self) -> float:
+        """The current temperature α."""
+        return float(self.log_alpha.exp())
+
+    def state_dict(self) -> dict[str, object]:
+        """Networks, optimisers, temperature and the sampling generator."""
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "log_alpha": self.log_alpha.detach().clone(),
+            "actor_optim": self.actor_optim.state_dict(),
+            "critic_optim": self.critic_optim.state_dict(),
+            "alpha_optim": self.alpha_optim.state_dict(),
+            "generator": self.generator.get_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, object]) -> None:
+        """Inverse of :meth:`state_dict`."""
+        self.actor.load_state_dict(state["actor"])  # type: ignore[arg-type]
+        self.critic.load_state_dict(state["critic"])  # type: ignore[arg-type]
+        self.critic_target.load_state_dict(state["critic_target"])  # type: ignore[arg-type]
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])  # type: ignore[arg-type]
+        self.actor_optim.load_state_dict(state["actor_optim"])  # type: ignore[arg-type]
+        self.critic_optim.load_state_dict(state["critic_optim"])  # type: ignore[arg-type]
+        self.alpha_optim.load_state_dict(state["alpha_optim"])  # type: ignore[arg-type]
+        self.generator.set_state(state["generator"])  # type: ignore[arg-type]

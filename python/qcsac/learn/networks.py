@@ -1,0 +1,107 @@
+"""The actor (tanh-squashed Gaussian) and the twin critics, fused into one network.
+
+The twin critics share no weights, but their layers are stacked along a leading axis of
+size 2 and evaluated with one batched matmul (``baddbmm``) per layer: one kernel where
+two ``nn.Linear`` stacks would launch two, for the same arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from torch import nn
+
+from qcsac.learn.obs_scale import ObservationScaler, observation_scale
+
+LOG_STD_MIN = -5.0
+LOG_STD_MAX = 2.0
+_EPS = 1e-6
+
+
+class Actor(nn.Module):
+    """π_φ(a|s): an MLP giving mean and log-std of a Gaussian squashed by tanh to [−1, 1].
+
+    Observations are divided by ``obs_scale`` (default: the benchmark's fixed scale).
+    """
+
+    def __init__(self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None) -> None:
+        super().__init__()
+        self.scaler = ObservationScaler(observation_scale(observation_size) if obs_scale is None else obs_scale)
+        self.body = nn.Sequential(
+            nn.Linear(observation_size, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU()
+        )
+        self.head = nn.Linear(hidden, 2 * action_size)
+        self.action_size = action_size
+
+    def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean and log-std of the pre-tanh Gaussian."""
+        mean, log_std = self.head(self.body(self.scaler(obs))).chunk(2, dim=-1)
+        # Smoothly bounded log-std (CleanRL's form): no dead gradient at the clamp.
+        log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)
+        return mean, log_std
+
+    def sample(
+        self, obs: torch.Tensor, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """A reparameterised action a = tanh(μ + σ·ε) and its log-probability log π(a|s)."""
+        mean, log_std = self.distribution(obs)
+        std = log_std.exp()
+        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+        pre = mean + std * noise
+        action = torch.tanh(pre)
+        log_prob = _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+        return action, log_prob
+
+    def log_prob(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Log π(a|s) of given actions in (−1, 1) (BC-SAC's term on demonstrations)."""
+        mean, log_std = self.distribution(obs)
+        clipped = action.clamp(-1.0 + _EPS, 1.0 - _EPS)
+        pre = torch.atanh(clipped)
+        noise = (pre - mean) / log_std.exp()
+        return _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+
+    def mean_action(self, obs: torch.Tensor) -> torch.Tensor:
+        """The deterministic action tanh(μ) used for evaluation and by BC."""
+        return torch.tanh(self.distribution(obs)[0])
+
+
+def _gaussian_log_prob(noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
+    return (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2.0 * math.pi)).sum(-1)
+
+
+def _tanh_log_det(pre: torch.Tensor) -> torch.Tensor:
+    # log(1 − tanh(u)²) = 2·(log 2 − u − softplus(−2u)), stable for large |u|.
+    return (2.0 * (math.log(2.0) - pre - nn.functional.softplus(-2.0 * pre))).sum(-1)
+
+
+class TwinCritic(nn.Module):
+    """Q_θ1 and Q_θ2 in one module: ``forward`` returns both, shape (2, batch)."""
+
+    def __init__(self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None) -> None:
+        super().__init__()
+        self.scaler = ObservationScaler(observation_scale(observation_size) if obs_scale is None else obs_scale)
+        sizes = [observation_size + action_size, hidden, hidden, 1]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+            # nn.Linear's default initialisation, drawn independently for each critic.
+            bound = 1.0 / math.sqrt(fan_in)
+            self.weights.append(nn.Parameter(torch.empty(2, fan_in, fan_out).uniform_(-bound, bound)))
+            self.biases.append(nn.Parameter(torch.empty(2, 1, fan_out).uniform_(-bound, bound)))
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Q values of both critics, (2, batch)."""
+        x = torch.cat([self.scaler(obs), action], dim=-1)
+        h = x.unsqueeze(0).expand(2, -1, -1)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            h = torch.baddbmm(b, h, w)
+            if i < last:
+                h = torch.relu(h)
+        return h.squeeze(-1)
+
+    def min_q(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """min(Q_θ1, Q_θ2), the twin-critic estimate, (batch,)."""
+        return self(obs, action).min(dim=0).values

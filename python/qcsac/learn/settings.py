@@ -1,0 +1,142 @@
+"""Every hyperparameter of a training run, with the paper's values where it gives them.
+
+The paper (section III, Algorithm 1) fixes the structure but few numbers; the rest are
+the field's SAC defaults (Haarnoja et al. 2019, CleanRL, Stable-Baselines3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+METHODS = ("qcsac", "sac", "bcsac", "bc")
+"""Learners: QC-SAC, SAC (no demonstrations), BC-SAC (SAC + λ·log π(a_E|s_E)), BC."""
+
+ABLATIONS = ("full", "no-sddu", "no-qnfd", "none")
+"""QC-SAC ablations of the paper's Fig. 7c: which of QNfD and SDDU are kept."""
+
+
+@dataclass
+class TrainSettings:
+    """A training run. Logged whole at the start of the run (``config.json``)."""
+
+    method: str = "qcsac"
+    """Learner: one of :data:`METHODS`."""
+    ablation: str = "full"
+    """For QC-SAC: ``full`` (QNfD + SDDU), ``no-sddu``, ``no-qnfd`` or ``none``."""
+    qnfd: bool | None = None
+    """Train the critics on the RL batch ∪ a demonstration batch. None: from method/ablation."""
+    sddu: bool | None = None
+    """Append episodes that beat the demo set's mean return to it. None: from method/ablation."""
+    fer: bool = True
+    """Sample the replay buffer with the half-normal recency of Focused Experience Replay."""
+    seed: int = 0
+    """Seeds the networks, the sampling and the training scenarios."""
+    episodes: int = 3000
+    """Training episodes (completed, over all envs)."""
+    num_envs: int = 1
+    """Parallel envs; each env step gives one gradient step (update-to-data ratio 1)."""
+    device: str = "cpu"
+    """Torch device for the networks and batches."""
+    hidden: int = 256
+    """Width of both hidden layers of the actor and of each critic."""
+    gamma: float = 0.99
+    """Discount factor γ."""
+    tau: float = 0.005
+    """Polyak rate τ of the target critics."""
+    lr: float = 3e-4
+    """Adam learning rate of actor, critics and temperature."""
+    batch_size: int = 256
+    """Transitions per RL batch B_RL."""
+    demo_batch_size: int = 256
+    """Transitions per demonstration batch B_BC."""
+    buffer_size: int = 300_000
+    """Replay capacity D_RL (transitions); the oldest are overwritten."""
+    learning_starts: int = 256
+    """Env steps before the first gradient step (the buffer must hold one batch)."""
+    target_entropy: float = -2.0
+    """SAC v2's entropy target −|A|."""
+    initial_alpha: float = 1.0
+    """Initial temperature α."""
+    bc_lambda: float = 0.1
+    """BC-SAC's weight λ on −log π(a_E|s_E) (the paper gives none; 0.1 keeps the term
+    comparable to the Q term early in training, see docs/learners.md)."""
+    fer_scale: float = 0.5
+    """FER: the half-normal's σ as a share of the buffer's current size (smaller focuses
+    harder on recent data)."""
+    demos: str | None = None
+    """Demonstration dataset path; None: the built-in set (made and cached on first use)."""
+    eval_every: int = 100
+    """Evaluate on the held-out scenarios every this many training episodes (0: never)."""
+    eval_episodes: int = 50
+    """Held-out scenarios per periodic evaluation."""
+    checkpoint_every: int = 50
+    """Write a checkpoint every this many training episodes."""
+    config: dict[str, Any] = field(default_factory=dict)
+    """Simulator overrides (nested, as ``BatchSim.default_config()``)."""
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.ablation not in ABLATIONS:
+            raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
+        if self.ablation != "full" and self.method != "qcsac":
+            raise ValueError("--ablation applies to qcsac; use --qnfd/--sddu for the other methods")
+        if self.method == "bc" and self.qnfd:
+            raise ValueError("QNfD trains critics; BC has none (the paper's Fig. 7b applies only SDDU to BC)")
+        for name in ("episodes", "num_envs", "hidden", "batch_size", "demo_batch_size", "buffer_size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if not 0.0 < self.gamma < 1.0:
+            raise ValueError(f"gamma must be in (0, 1), got {self.gamma}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {self.tau}")
+        if self.fer_scale <= 0.0:
+            raise ValueError(f"fer_scale must be > 0, got {self.fer_scale}")
+
+    @property
+    def uses_qco(self) -> bool:
+        """QC-SAC's Q-compared BC term is in the actor loss."""
+        return self.method == "qcsac"
+
+    @property
+    def uses_qnfd(self) -> bool:
+        """Critic batches include demonstration transitions."""
+        if self.qnfd is not None:
+            return self.qnfd
+        return self.method == "qcsac" and self.ablation in ("full", "no-sddu")
+
+    @property
+    def uses_sddu(self) -> bool:
+        """Good online episodes join the demonstration set."""
+        if self.sddu is not None:
+            return self.sddu
+        return self.method == "qcsac" and self.ablation in ("full", "no-qnfd")
+
+    @property
+    def uses_demos(self) -> bool:
+        """The run loads a demonstration set at all."""
+        return self.method in ("qcsac", "bcsac", "bc") or self.uses_qnfd or self.uses_sddu
+
+    @property
+    def uses_critics(self) -> bool:
+        """The method learns Q functions (everything but BC)."""
+        return self.method != "bc"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for ``config.json`` (switches resolved)."""
+        out = dataclasses.asdict(self)
+        out["resolved"] = {
+            "qco": self.uses_qco,
+            "qnfd": self.uses_qnfd,
+            "sddu": self.uses_sddu,
+            "fer": self.fer,
+        }
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainSettings:
+        """Inverse of :meth:`to_dict`."""
+        fields = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in fields})
