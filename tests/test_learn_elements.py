@@ -20,7 +20,11 @@ from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
 
 def batch(n: int, obs_size: int = 98, fill: float = 0.0) -> Batch:
     return Batch(
-        torch.full((n, obs_size), fill), torch.zeros(n, 2), torch.full((n,), fill), torch.zeros(n, obs_size), torch.zeros(n)
+        torch.full((n, obs_size), fill),
+        torch.zeros(n, 2),
+        torch.full((n,), fill),
+        torch.zeros(n, obs_size),
+        torch.zeros(n),
     )
 
 
@@ -38,7 +42,7 @@ def test_no_gradient_flows_through_c() -> None:
     action = torch.tensor([[0.5, -0.5], [0.0, 0.2]], requires_grad=True)
     demo_action = torch.tensor([[0.1, -0.1], [0.4, 0.2]])
     loss = qco_bc_loss(q_compared_weight(q_target_demo, q_policy), action, demo_action)
-    loss.backward()
+    loss.backward()  # type: ignore[no-untyped-call]
     assert q_policy.grad is None
     # J_BC = mean(C·L1): C = (3, 0.5); L1 = (0.4, 0.2); (3·0.4 + 0.5·0.2)/2 = 0.65.
     assert loss.item() == pytest.approx(0.65)
@@ -70,7 +74,9 @@ def test_sddu_appends_only_episodes_above_the_running_mean() -> None:
     assert demo.mean_return == pytest.approx(10.0)
 
     def offer(r: float) -> bool:
-        return offer_episode(demo, np.zeros((3, 4)), np.zeros((3, 2)), np.array([r, 0.0, 0.0]), np.zeros((3, 4)), np.zeros(3))
+        return offer_episode(
+            demo, np.zeros((3, 4)), np.zeros((3, 2)), np.array([r, 0.0, 0.0]), np.zeros((3, 4)), np.zeros(3)
+        )
 
     assert not offer(10.0)  # equal is not better
     assert demo.episodes == 3 and demo.size == 6
@@ -124,7 +130,7 @@ def test_bcsac_log_prob_matches_torch_distributions() -> None:
     mean, log_std = actor.distribution(obs)
     base = torch.distributions.Normal(mean, log_std.exp())
     squashed = torch.distributions.TransformedDistribution(base, [torch.distributions.TanhTransform()])
-    expected = squashed.log_prob(action).sum(-1)
+    expected = squashed.log_prob(action).sum(-1)  # type: ignore[no-untyped-call]
     assert torch.allclose(actor.log_prob(obs, action), expected, atol=1e-4)
 
 

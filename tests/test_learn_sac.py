@@ -38,7 +38,7 @@ def test_sac_learns_to_reach_the_origin() -> None:
     g = torch.Generator().manual_seed(0)
     for _ in range(120):  # 3,000 env steps, one update each
         x = rng.uniform(-1.5, 1.5)
-        for t in range(HORIZON):
+        for _ in range(HORIZON):
             a = learner.act(np.array([[x]], dtype=np.float32), deterministic=False)[0]
             x2 = float(np.clip(x + 0.25 * a[0], -2.0, 2.0))
             done = 0.0  # the horizon is a truncation: bootstrap through it

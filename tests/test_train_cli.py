@@ -17,7 +17,7 @@ from qcsac.evaluate import main as evaluate_main
 from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
-from qcsac.learn.trainer import Trainer, TrainingDiverged
+from qcsac.learn.trainer import Trainer, TrainingDivergedError
 from qcsac.policy import load_policy
 from qcsac.train import main as train_main
 
@@ -116,7 +116,7 @@ def test_nan_loss_stops_and_keeps_the_last_good_checkpoint(
             self.stats += float("nan")
 
     monkeypatch.setattr(Learner, "update", poisoned)
-    with pytest.raises(TrainingDiverged, match="non-finite"):
+    with pytest.raises(TrainingDivergedError, match="non-finite"):
         trainer.run(progress=False)
     saved = checkpoint.load(tmp_path / "run" / "checkpoint.pt")
     assert saved["counters"]["episodes"] >= 2

@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     o = summary["outcomes"]
     print(f"| {'method':<24} | success rate | success | fail | collision | offroad | spin | timeout |")
     print(
-        f"| {str(args.checkpoint):<24} | {100 * summary['success_rate']:>11.1f}% | {summary['success']:>7} | "
+        f"| {args.checkpoint!s:<24} | {100 * summary['success_rate']:>11.1f}% | {summary['success']:>7} | "
         f"{summary['fail']:>4} | {o['collision']:>9} | {o['offroad']:>7} | {o['spin']:>4} | {o['timeout']:>7} |"
     )
     if args.json is not None:

@@ -1,8 +1,8 @@
 """``python -m qcsac.train``: train QC-SAC or a baseline on the benchmark (SPEC §9).
 
-    python -m qcsac.train --method qcsac --ablation full --seed 0 --episodes 3000 --out runs/qcsac-0
-    python -m qcsac.train --resume runs/qcsac-0            # continue from its last checkpoint
-    python -m qcsac.train --method sac --qnfd --sddu ...   # Fig. 7b: QNfD + SDDU on SAC
+python -m qcsac.train --method qcsac --ablation full --seed 0 --episodes 3000 --out runs/qcsac-0
+python -m qcsac.train --resume runs/qcsac-0            # continue from its last checkpoint
+python -m qcsac.train --method sac --qnfd --sddu ...   # Fig. 7b: QNfD + SDDU on SAC
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from qcsac.learn.settings import ABLATIONS, METHODS, TrainSettings
-from qcsac.learn.trainer import Trainer, TrainingDiverged
+from qcsac.learn.trainer import Trainer, TrainingDivergedError
 
 
 def parse(argv: list[str] | None) -> tuple[TrainSettings, Path, bool, Path | None]:
@@ -34,7 +34,19 @@ def parse(argv: list[str] | None) -> tuple[TrainSettings, Path, bool, Path | Non
     parser.add_argument("--resume", type=Path, default=None, help="continue the run in this directory")
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     for f in dataclasses.fields(TrainSettings):
-        if f.name in ("method", "ablation", "qnfd", "sddu", "fer", "seed", "episodes", "num_envs", "demos", "device", "config"):
+        if f.name in (
+            "method",
+            "ablation",
+            "qnfd",
+            "sddu",
+            "fer",
+            "seed",
+            "episodes",
+            "num_envs",
+            "demos",
+            "device",
+            "config",
+        ):
             continue
         parser.add_argument(f"--{f.name.replace('_', '-')}", type=type(getattr(defaults, f.name)), default=None)
     parser.add_argument("--config", type=json.loads, default=None, help="simulator overrides as JSON")
@@ -62,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(trainer.settings.to_dict(), sort_keys=True), flush=True)
     try:
         summary = trainer.run(progress=sys.stderr.isatty())
-    except TrainingDiverged as e:
+    except TrainingDivergedError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
     summary["out"] = str(out)

@@ -1,1 +1,26 @@
-//! qcsac._sim
+//! `qcsac._sim`: the `vehicle_sim` benchmark as a Python extension module.
+//!
+//! Thin on purpose: every number and rule lives in `vehicle_sim`; this crate only moves
+//! NumPy arrays and dicts across the boundary, releases the GIL while Rust works, and
+//! turns Rust errors into Python exceptions. One file per Python concern: the batch
+//! class ([`batch`]), value conversions ([`conversions`]), exceptions ([`errors`]),
+//! the GIL-free call helper ([`call`]), fork recovery ([`fork`]), the pre-autoreset
+//! state of ended envs ([`final_state`]) and drawing geometry ([`scene`]).
+
+mod batch;
+mod call;
+mod conversions;
+mod errors;
+mod final_state;
+mod fork;
+mod scene;
+
+/// The Rust core of the oversteer benchmark: `BatchSim` steps N envs in parallel.
+#[pyo3::pymodule]
+mod _sim {
+    #[pymodule_export]
+    use super::batch::{outcome_names, PyBatchSim, PySnapshot};
+
+    #[pymodule_export]
+    const ACTION_SIZE: usize = vehicle_sim::ACTION_SIZE;
+}

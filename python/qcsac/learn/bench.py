@@ -61,9 +61,12 @@ def stable_baselines3(width: int, batch: int, seconds: float, device: str) -> fl
         observation_space = gym.spaces.Box(0.0, 100.0, (OBS,), np.float32)
         action_space = gym.spaces.Box(-1.0, 1.0, (ACT,), np.float32)
 
-    model = SAC("MlpPolicy", _Box(), batch_size=batch, policy_kwargs={"net_arch": [width, width]}, device=device, seed=0)
+    model = SAC(
+        "MlpPolicy", _Box(), batch_size=batch, policy_kwargs={"net_arch": [width, width]}, device=device, seed=0
+    )
     model.set_logger(configure(folder=None, format_strings=[]))
     rng = np.random.default_rng(0)
+    assert model.replay_buffer is not None
     for _ in range(2 * batch):
         model.replay_buffer.add(
             rng.uniform(0, 20, (1, OBS)).astype(np.float32),

@@ -18,9 +18,7 @@ import math
 import torch
 
 
-def recency_ages(
-    size: int, count: int, scale: float, generator: torch.Generator | None = None
-) -> torch.Tensor:
+def recency_ages(size: int, count: int, scale: float, generator: torch.Generator | None = None) -> torch.Tensor:
     """``count`` ages in [0, size) drawn from the truncated half-normal, int64."""
     if size < 1:
         raise ValueError("cannot sample an empty buffer")

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import copy
+from typing import Any
 
 import numpy as np
 import torch
@@ -121,7 +122,7 @@ class Learner:
     @staticmethod
     def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
         optimizer.zero_grad(set_to_none=True)
-        loss.backward()
+        loss.backward()  # type: ignore[no-untyped-call]
         optimizer.step()
 
     def _accumulate(self, *values: torch.Tensor) -> None:
@@ -141,7 +142,7 @@ class Learner:
         """The current temperature α."""
         return float(self.log_alpha.exp())
 
-    def state_dict(self) -> dict[str, object]:
+    def state_dict(self) -> dict[str, Any]:
         """Networks, optimisers, temperature and the sampling generator."""
         return {
             "actor": self.actor.state_dict(),
@@ -154,14 +155,14 @@ class Learner:
             "generator": self.generator.get_state(),
         }
 
-    def load_state_dict(self, state: dict[str, object]) -> None:
+    def load_state_dict(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`state_dict`."""
-        self.actor.load_state_dict(state["actor"])  # type: ignore[arg-type]
-        self.critic.load_state_dict(state["critic"])  # type: ignore[arg-type]
-        self.critic_target.load_state_dict(state["critic_target"])  # type: ignore[arg-type]
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.critic_target.load_state_dict(state["critic_target"])
         with torch.no_grad():
-            self.log_alpha.copy_(state["log_alpha"])  # type: ignore[arg-type]
-        self.actor_optim.load_state_dict(state["actor_optim"])  # type: ignore[arg-type]
-        self.critic_optim.load_state_dict(state["critic_optim"])  # type: ignore[arg-type]
-        self.alpha_optim.load_state_dict(state["alpha_optim"])  # type: ignore[arg-type]
-        self.generator.set_state(state["generator"])  # type: ignore[arg-type]
+            self.log_alpha.copy_(state["log_alpha"])
+        self.actor_optim.load_state_dict(state["actor_optim"])
+        self.critic_optim.load_state_dict(state["critic_optim"])
+        self.alpha_optim.load_state_dict(state["alpha_optim"])
+        self.generator.set_state(state["generator"])

@@ -7,6 +7,7 @@ two ``nn.Linear`` stacks would launch two, for the same arithmetic.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -26,12 +27,12 @@ class Actor(nn.Module):
     Observations are divided by ``obs_scale`` (default: the benchmark's fixed scale).
     """
 
-    def __init__(self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None) -> None:
+    def __init__(
+        self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None
+    ) -> None:
         super().__init__()
         self.scaler = ObservationScaler(observation_scale(observation_size) if obs_scale is None else obs_scale)
-        self.body = nn.Sequential(
-            nn.Linear(observation_size, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU()
-        )
+        self.body = nn.Sequential(nn.Linear(observation_size, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
         self.head = nn.Linear(hidden, 2 * action_size)
         self.action_size = action_size
 
@@ -42,9 +43,7 @@ class Actor(nn.Module):
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)
         return mean, log_std
 
-    def sample(
-        self, obs: torch.Tensor, generator: torch.Generator | None = None
-    ) -> tuple[torch.Tensor, torch.Tensor]:
+    def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """A reparameterised action a = tanh(μ + σ·ε) and its log-probability log π(a|s)."""
         mean, log_std = self.distribution(obs)
         std = log_std.exp()
@@ -79,13 +78,15 @@ def _tanh_log_det(pre: torch.Tensor) -> torch.Tensor:
 class TwinCritic(nn.Module):
     """Q_θ1 and Q_θ2 in one module: ``forward`` returns both, shape (2, batch)."""
 
-    def __init__(self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None) -> None:
+    def __init__(
+        self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None
+    ) -> None:
         super().__init__()
         self.scaler = ObservationScaler(observation_scale(observation_size) if obs_scale is None else obs_scale)
         sizes = [observation_size + action_size, hidden, hidden, 1]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
-        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+        for fan_in, fan_out in itertools.pairwise(sizes):
             # nn.Linear's default initialisation, drawn independently for each critic.
             bound = 1.0 / math.sqrt(fan_in)
             self.weights.append(nn.Parameter(torch.empty(2, fan_in, fan_out).uniform_(-bound, bound)))
@@ -104,4 +105,5 @@ class TwinCritic(nn.Module):
 
     def min_q(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """min(Q_θ1, Q_θ2), the twin-critic estimate, (batch,)."""
-        return self(obs, action).min(dim=0).values
+        q: torch.Tensor = self(obs, action)
+        return q.min(dim=0).values

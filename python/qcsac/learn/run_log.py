@@ -94,7 +94,16 @@ class RunLog:
         self.writer.writerow(row)
         if self.tb is not None:
             step = int(row["episode"])
-            for key in ("return", "length", "alpha", "critic_loss", "actor_loss", "mean_c", "nonzero_c", "demo_mean_return"):
+            for key in (
+                "return",
+                "length",
+                "alpha",
+                "critic_loss",
+                "actor_loss",
+                "mean_c",
+                "nonzero_c",
+                "demo_mean_return",
+            ):
                 value = row[key]
                 if isinstance(value, (int, float)):
                     self.tb.add_scalar(f"train/{key}", value, step)

@@ -33,7 +33,7 @@ POLICY = "policy.pt"
 FORMAT = 1
 
 
-class TrainingDiverged(RuntimeError):
+class TrainingDivergedError(RuntimeError):
     """A loss became NaN or infinite; the last good checkpoint is kept."""
 
 
@@ -44,7 +44,9 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
     path = Path(settings.demos) if settings.demos else demos.builtin_path()
     data = demos.load(path)
     if data.observations.shape[1] != observation_size:
-        raise ValueError(f"{path}: observations have {data.observations.shape[1]} entries, the env has {observation_size}")
+        raise ValueError(
+            f"{path}: observations have {data.observations.shape[1]} entries, the env has {observation_size}"
+        )
     demo_set = DemoSet(observation_size, action_size, settings.device, capacity=max(4096, 2 * data.num_steps))
     for start, length in zip(data.episode_starts, data.episode_lengths):
         rows = slice(int(start), int(start + length))
@@ -104,7 +106,7 @@ class Trainer:
                 before = self.episodes_done
                 finished = self._iteration(start)
                 for row in finished:
-                    recent = (recent + [(float(row["return"]), row["outcome"] == "success")])[-100:]
+                    recent = ([*recent, (float(row["return"]), row["outcome"] == "success")])[-100:]
                 if bar is not None and finished:
                     bar.update(self.episodes_done - before)
                     bar.set_postfix(
@@ -123,7 +125,12 @@ class Trainer:
             if bar is not None:
                 bar.close()
             self.log.close()
-        return {"episodes": self.episodes_done, "env_steps": self.env_steps, "updates": self.updates, "wall_s": self.wall}
+        return {
+            "episodes": self.episodes_done,
+            "env_steps": self.env_steps,
+            "updates": self.updates,
+            "wall_s": self.wall,
+        }
 
     def _iteration(self, start: float) -> list[dict[str, Any]]:
         s = self.settings
@@ -146,7 +153,7 @@ class Trainer:
         window = self.learner.updates_since_read
         stats = self.learner.read_stats()
         if window and not all(math.isfinite(v) for v in stats.values()):
-            raise TrainingDiverged(
+            raise TrainingDivergedError(
                 f"a loss became non-finite before episode {self.episodes_done + 1} ({stats}); "
                 f"the last good checkpoint is kept in {self.out / CHECKPOINT}"
             )
@@ -204,7 +211,12 @@ class Trainer:
             "sim": self.sim.save_state(),
             "obs": self.obs.copy(),
             "records": [r.__dict__ for r in self.records],
-            "counters": {"episodes": self.episodes_done, "env_steps": self.env_steps, "updates": self.updates, "wall": self.wall},
+            "counters": {
+                "episodes": self.episodes_done,
+                "env_steps": self.env_steps,
+                "updates": self.updates,
+                "wall": self.wall,
+            },
             "torch_rng": torch.get_rng_state(),
         }
         checkpoint.save_atomic(self.out / CHECKPOINT, state)
@@ -232,11 +244,18 @@ class Trainer:
         self.obs = state["obs"]
         self.records = [EpisodeRecord(**r) for r in state["records"]]
         c = state["counters"]
-        self.episodes_done, self.env_steps, self.updates, self.wall = c["episodes"], c["env_steps"], c["updates"], c["wall"]
+        self.episodes_done, self.env_steps, self.updates, self.wall = (
+            c["episodes"],
+            c["env_steps"],
+            c["updates"],
+            c["wall"],
+        )
         torch.set_rng_state(state["torch_rng"])
         evals = self.out / "eval.jsonl"
         if evals.exists():
-            kept = [line for line in evals.read_text().splitlines() if json.loads(line)["episode"] <= self.episodes_done]
+            kept = [
+                line for line in evals.read_text().splitlines() if json.loads(line)["episode"] <= self.episodes_done
+            ]
             evals.write_text("".join(line + "\n" for line in kept))
 
 

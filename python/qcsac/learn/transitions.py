@@ -7,6 +7,7 @@ index, so sampling costs a few tensor ops and no Python work per sample.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
@@ -60,24 +61,21 @@ class TransitionStore:
         index = index.to(self.obs.device)
         return Batch(*(column.index_select(0, index) for column in self._columns()))
 
-    def state_dict(self) -> dict[str, object]:
+    def state_dict(self) -> dict[str, Any]:
         """The filled rows, for checkpoints."""
         n = self.size
         return {
             "size": n,
-            **{
-                k: v[:n].clone()
-                for k, v in zip(("obs", "action", "reward", "next_obs", "done"), self._columns())
-            },
+            **{k: v[:n].clone() for k, v in zip(("obs", "action", "reward", "next_obs", "done"), self._columns())},
         }
 
-    def load_state_dict(self, state: dict[str, object]) -> None:
+    def load_state_dict(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`state_dict`."""
-        n = int(state["size"])  # type: ignore[call-overload]
+        n = int(state["size"])
         if n > self.capacity:
             raise ValueError(f"checkpoint holds {n} transitions, capacity is {self.capacity}")
         for name, column in zip(("obs", "action", "reward", "next_obs", "done"), self._columns()):
-            column[:n] = state[name]  # type: ignore[index]
+            column[:n] = state[name]
         self.size = n
 
 
@@ -107,7 +105,7 @@ class ReplayBuffer(TransitionStore):
             index = (self.position - 1 - ages) % self.capacity
         return self.batch(index)
 
-    def state_dict(self) -> dict[str, object]:
+    def state_dict(self) -> dict[str, Any]:
         """Rows in age order (oldest first) so a reload needs no wrap-around."""
         n = self.size
         order = (torch.arange(n) + self.position - n) % self.capacity
@@ -115,7 +113,7 @@ class ReplayBuffer(TransitionStore):
         names = ("obs", "action", "reward", "next_obs", "done")
         return {"size": n, "capacity": self.capacity, **{k: v.clone() for k, v in zip(names, rows.fields())}}
 
-    def load_state_dict(self, state: dict[str, object]) -> None:
+    def load_state_dict(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`state_dict`."""
         super().load_state_dict(state)
         self.position = self.size % self.capacity
@@ -124,9 +122,7 @@ class ReplayBuffer(TransitionStore):
 class DemoSet(TransitionStore):
     """D: the demonstration set, which SDDU grows; it knows its episodes' mean return r̄_epi."""
 
-    def __init__(
-        self, observation_size: int, action_size: int, device: str = "cpu", capacity: int = 4096
-    ) -> None:
+    def __init__(self, observation_size: int, action_size: int, device: str = "cpu", capacity: int = 4096) -> None:
         super().__init__(capacity, observation_size, action_size, device)
         self.episodes = 0
         self.mean_return = 0.0
@@ -154,15 +150,15 @@ class DemoSet(TransitionStore):
         """``count`` rows drawn uniformly."""
         return self.batch(torch.randint(self.size, (count,), generator=generator))
 
-    def state_dict(self) -> dict[str, object]:
+    def state_dict(self) -> dict[str, Any]:
         """Rows plus the episode count and r̄_epi."""
         return {**super().state_dict(), "episodes": self.episodes, "mean_return": self.mean_return}
 
-    def load_state_dict(self, state: dict[str, object]) -> None:
+    def load_state_dict(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`state_dict`."""
-        n = int(state["size"])  # type: ignore[call-overload]
+        n = int(state["size"])
         if n > self.capacity:
             self._grow(n)
         super().load_state_dict(state)
-        self.episodes = int(state["episodes"])  # type: ignore[call-overload]
-        self.mean_return = float(state["mean_return"])  # type: ignore[arg-type]
+        self.episodes = int(state["episodes"])
+        self.mean_return = float(state["mean_return"])

@@ -1,0 +1,54 @@
+# The project's one entry point, for people (README) and CI (.ci/run) alike.
+#   make run     install everything, then the main job
+#   make test    every check: Rust format, clippy, cargo test; Python lint, types, stub, pytest
+#   make bench   Rust and Python throughput, side by side
+SHELL := bash
+.SHELLFLAGS := -euo pipefail -c
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+RUNS := runs
+# pyo3's build script must find the same interpreter the extension is built for.
+export PYO3_PYTHON := $(abspath $(BIN)/python)
+
+INSTALLED := $(VENV)/.qcsac-installed
+RUST_SOURCES := Cargo.toml Cargo.lock $(shell find crates -name '*.rs' -o -name Cargo.toml)
+
+.PHONY: install run test lint test-rust test-python bench clean
+
+install: $(INSTALLED)
+
+# The venv is reused when present; torch is a plain PyPI install (CUDA build, runs on CPU).
+$(INSTALLED): pyproject.toml $(RUST_SOURCES)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --upgrade pip 'maturin>=1.7,<2'
+	$(BIN)/pip install 'torch>=2.2,<3'
+	$(BIN)/maturin develop --release --extras dev
+	touch $@
+
+run: install
+	$(BIN)/python -m qcsac.rollout --episodes 200 --seed 0 --json $(RUNS)/rollout.json --gif-dir $(RUNS)
+
+lint: install
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(BIN)/ruff check python tests
+	$(BIN)/ruff format --check python tests
+	$(BIN)/mypy
+	$(BIN)/python -m mypy.stubtest qcsac._sim
+
+test-rust:
+	cargo test
+
+test-python: install
+	$(BIN)/python -m pytest
+
+test: lint test-rust test-python
+
+bench: install
+	mkdir -p $(RUNS)
+	cargo bench -p vehicle_sim --bench throughput -- --json $(abspath $(RUNS))/bench_rust.json
+	$(BIN)/python -m qcsac.bench --json $(RUNS)/bench_python.json --compare $(RUNS)/bench_rust.json
+
+clean:
+	rm -rf $(VENV) $(RUNS) target

@@ -1,0 +1,113 @@
+"""``qcsac/OversteerAvoidance-v0``: one benchmark episode at a time, as a gymnasium Env.
+
+It runs on a ``BatchSim`` of one env, so it shares every line of physics, reward and
+autoreset logic with the vector env. The batch resets an ended episode within the step;
+a following ``reset()`` without seed or scenario continues with that fresh episode
+rather than drawing another, so env 0 of a vector env with the same seed sees exactly
+the scenarios this env sees.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from qcsac.drawing import RENDER_FPS, draw_scene
+from qcsac.envs.options import scenario_option
+from qcsac.envs.spaces import action_space, observation_space
+from qcsac.sim import REWARD_TERMS, BatchSim, Outcome
+
+Observation = NDArray[np.float32]
+Action = NDArray[np.float32]
+
+_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
+
+
+class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
+    """The car crosses the kick plate at 70 km/h on a half-grip road and must recover and avoid obstacles.
+
+    ``config`` holds nested overrides of ``qcsac.sim.default_config()``. ``reset`` takes
+    ``options={"scenario": {...}}`` to pin the kick impulse, the obstacles or the ego
+    lane for that episode. ``info`` carries ``outcome`` (str), ``reward_terms`` (dict of
+    the four unweighted terms) and ``vehicle`` (the car's state as floats; ``vx``, ``vy``
+    in the body frame). Actions may be any real-valued array of shape (2,); they are
+    cast to float32, clipped to [-1, 1] by the simulator, and NaN or inf is a ValueError.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}  # noqa: RUF012
+
+    def __init__(self, config: dict[str, Any] | None = None, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self._sim = BatchSim(1, config=config, threads=1)
+        self.observation_space = observation_space(self._sim)
+        self.action_space = action_space()
+        self._action = np.zeros((1, self._sim.action_size), dtype=np.float32)
+        self._pinned = False
+        self._continuation: Observation | None = None
+        # After a step, the state to show is the one it reached, even if autoreset has
+        # already replaced it; after a reset, the fresh episode.
+        self._after_step = False
+
+    @property
+    def sim(self) -> BatchSim:
+        """The simulator underneath (one env), for inspection and snapshots."""
+        return self._sim
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        """Starts an episode: a seeded one, a pinned one, or the next of the stream."""
+        super().reset(seed=seed)
+        scenario = scenario_option(options)
+        if scenario is not None and not isinstance(scenario, dict):
+            raise TypeError(f"options['scenario'] must be a dict, got {type(scenario).__name__}")
+        if seed is None and scenario is None and self._continuation is not None:
+            obs = self._continuation
+        else:
+            obs = self._sim.reset(seed=seed, scenarios=None if scenario is None else [scenario])[0]
+        self._pinned = scenario is not None
+        self._continuation = None
+        self._after_step = False
+        info = {
+            "outcome": Outcome.RUNNING.label,
+            "scenario": self._sim.scenarios()[0],
+            "vehicle": self._vehicle(),
+        }
+        return obs, info
+
+    def step(self, action: Action) -> tuple[Observation, float, bool, bool, dict[str, Any]]:
+        """Applies ``action`` = [pedal, steering-wheel rate] for one control period (50 ms)."""
+        array = np.asarray(action)
+        if array.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {array.shape}")
+        if array.dtype.kind not in "biuf":
+            raise TypeError(f"action must be a real-valued array, got dtype {array.dtype}")
+        self._action[0] = array
+        obs, reward, terminated, truncated, info = self._sim.step(self._action)
+        self._after_step = True
+        ended = bool(terminated[0] or truncated[0])
+        # An unpinned episode that ended was already replaced by a fresh draw.
+        self._continuation = obs[0] if ended and not self._pinned else None
+        terms = info["reward_terms"][0].tolist()
+        step_info = {
+            "outcome": _OUTCOME_LABELS[info["outcome"][0]],
+            "reward_terms": dict(zip(REWARD_TERMS, terms)),
+            "vehicle": self._vehicle(),
+        }
+        return info["final_obs"][0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), step_info
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """A top-down frame of the state the last step reached or reset started (rgb_array), or None."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make()")
+            return None
+        return draw_scene(self._sim.scene(0, last_step=self._after_step))
+
+    def _vehicle(self) -> dict[str, Any]:
+        """The car as the last step or reset left it, as floats (wheel_speed as a (4,) array)."""
+        return self._sim.vehicle(0, last_step=self._after_step)

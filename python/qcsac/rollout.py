@@ -1,0 +1,103 @@
+"""The reference drivers' outcome table: what the benchmark does with no learning.
+
+``python -m qcsac.rollout --episodes 200 --seed 0`` runs the zero-input and the
+uniform random driver for that many episodes each (env i of one ``BatchSim`` plays
+episode i) and prints how the episodes ended. With no input at least 80% should spin
+or leave the road (SPEC §3): a learner has something to fix. ``--gif-dir`` also
+records one episode of each driver.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from qcsac.policies import POLICY_NAMES, Policy, named_policy
+from qcsac.render import record_episode
+from qcsac.sim import BatchSim, Outcome
+
+_ENDINGS = [o for o in sorted(Outcome) if o != Outcome.RUNNING]
+
+
+@dataclass
+class Table:
+    """How one driver's episodes ended."""
+
+    episodes: int
+    steps: int
+    success_rate: float
+    mean_return: float
+    outcomes: dict[str, int] = field(default_factory=dict)
+
+
+def run_policy(policy: Policy, episodes: int, seed: int, config: dict[str, Any] | None = None) -> Table:
+    """Plays ``episodes`` episodes of ``policy``, one per env, until each has ended once."""
+    sim = BatchSim(episodes, seed=seed, config=config)
+    obs = sim.reset(seed=seed)
+    outcome = np.zeros(episodes, dtype=np.int8)
+    returns = np.zeros(episodes)
+    lengths = np.zeros(episodes, dtype=np.int64)
+    while (outcome == Outcome.RUNNING).any():
+        running = outcome == Outcome.RUNNING
+        obs, reward, _, _, info = sim.step(policy(obs))
+        returns[running] += reward[running]
+        lengths[running] += 1
+        outcome[running] = info["outcome"][running]
+    counts = {o.label: int((outcome == o).sum()) for o in _ENDINGS}
+    return Table(
+        episodes=episodes,
+        steps=int(lengths.sum()),
+        success_rate=counts[Outcome.SUCCESS.label] / episodes,
+        mean_return=float(returns.mean()),
+        outcomes=counts,
+    )
+
+
+def format_tables(tables: dict[str, Table]) -> str:
+    """The tables as aligned text, one row per driver."""
+    columns = ["episodes", *(o.label for o in _ENDINGS), "success_rate", "mean_return", "mean_steps"]
+    rows = [["driver", *columns]]
+    for name, t in tables.items():
+        counts = [str(t.outcomes[o.label]) for o in _ENDINGS]
+        rows.append(
+            [
+                name,
+                str(t.episodes),
+                *counts,
+                f"{t.success_rate:.3f}",
+                f"{t.mean_return:.1f}",
+                f"{t.steps / t.episodes:.1f}",
+            ]
+        )
+    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
+    return "\n".join("  ".join(cell.rjust(w) for cell, w in zip(row, widths)) for row in rows)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command line: the outcome table of the reference drivers."""
+    parser = argparse.ArgumentParser(prog="python -m qcsac.rollout", description=__doc__)
+    parser.add_argument("--episodes", type=int, default=200, help="episodes per driver")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the scenarios and the random driver")
+    parser.add_argument("--json", type=Path, help="write {driver: table} here")
+    parser.add_argument("--gif-dir", type=Path, help="record one episode of each driver here as GIF")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    tables = {name: run_policy(named_policy(name, args.seed), args.episodes, args.seed) for name in POLICY_NAMES}
+    print(format_tables(tables))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({n: asdict(t) for n, t in tables.items()}, indent=2) + "\n")
+    if args.gif_dir:
+        for name in POLICY_NAMES:
+            episode = record_episode(named_policy(name, args.seed), args.gif_dir / f"{name}.gif", seed=args.seed)
+            print(f"{name}: one episode ({episode.outcome}, {episode.steps} steps) -> {episode.path}")
+
+
+if __name__ == "__main__":
+    main()
