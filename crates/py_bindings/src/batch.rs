@@ -6,7 +6,6 @@
 use crate::call::{detached, Failure};
 use crate::conversions::{self, config_overrides, entropy_seed, scenario_pins, to_py};
 use crate::errors::{bad_value, poisoned, value_error};
-use crate::final_state::FinalStates;
 use crate::fork::PoolOwner;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -43,7 +42,6 @@ pub struct PyBatchSim {
     threads: usize,
     seed: u64,
     owner: PoolOwner,
-    finals: FinalStates,
     poisoned: bool,
 }
 
@@ -94,11 +92,10 @@ impl PyBatchSim {
 
     /// Env `i` as the last step left it (`last_step`) or as it stands now.
     fn env(&self, i: usize, last_step: bool) -> &Env {
-        let current = &self.sim.envs()[i];
         if last_step {
-            self.finals.get(i, current)
+            self.sim.last_step_env(i).expect("index checked by the caller")
         } else {
-            current
+            &self.sim.envs()[i]
         }
     }
 }
@@ -126,7 +123,7 @@ impl PyBatchSim {
         }
         let sim =
             detached(py, move || BatchSim::new(num_envs, seed, config)?.with_threads(threads)).map_err(PyErr::from)?;
-        Ok(Self { sim, threads, seed, owner: PoolOwner::current(), finals: FinalStates::default(), poisoned: false })
+        Ok(Self { sim, threads, seed, owner: PoolOwner::current(), poisoned: false })
     }
 
     /// The benchmark's full default settings, read from Rust.
@@ -187,10 +184,9 @@ impl PyBatchSim {
         self.ready()?;
         // All state changes happen inside the call, so a Ctrl-C raised as it returns
         // leaves the batch consistent.
-        let Self { sim, finals, seed, .. } = &mut *self;
+        let Self { sim, seed, .. } = &mut *self;
         let result = detached(py, move || {
             sim.reset(new_seed, pins, out)?;
-            finals.clear();
             *seed = new_seed.unwrap_or(*seed);
             Ok(())
         });
@@ -228,11 +224,9 @@ impl PyBatchSim {
             }
         };
         self.ready()?;
-        let Self { sim, finals, .. } = &mut *self;
+        let sim = &mut self.sim;
         let result = detached(py, move || {
-            let before = sim.envs().to_vec();
             sim.step(&actions, &mut out)?;
-            finals.record(before, &actions, out.outcome);
             Ok(())
         });
         result.map_err(|f| self.fail(f))?;
@@ -301,7 +295,6 @@ impl PyBatchSim {
     fn restore(&mut self, snapshot: &Bound<'_, PySnapshot>) -> PyResult<()> {
         self.ready()?;
         self.sim.restore(&snapshot.get().inner).map_err(value_error)?;
-        self.finals.clear();
         Ok(())
     }
 
@@ -317,7 +310,6 @@ impl PyBatchSim {
     fn load_state(&mut self, text: &str) -> PyResult<()> {
         self.ready()?;
         self.sim.load_state(text).map_err(value_error)?;
-        self.finals.clear();
         Ok(())
     }
 

@@ -4,14 +4,13 @@
 //! NumPy arrays and dicts across the boundary, releases the GIL while Rust works, and
 //! turns Rust errors into Python exceptions. One file per Python concern: the batch
 //! class ([`batch`]), value conversions ([`conversions`]), exceptions ([`errors`]),
-//! the GIL-free call helper ([`call`]), fork recovery ([`fork`]), the pre-autoreset
-//! state of ended envs ([`final_state`]) and drawing geometry ([`scene`]).
+//! the GIL-free call helper ([`call`]), fork recovery ([`fork`]) and drawing geometry
+//! ([`scene`]).
 
 mod batch;
 mod call;
 mod conversions;
 mod errors;
-mod final_state;
 mod fork;
 mod scene;
 

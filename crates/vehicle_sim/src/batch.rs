@@ -86,6 +86,7 @@ impl StepBuffers {
 pub struct BatchSnapshot {
     envs: Vec<Env>,
     pins: Vec<Option<ScenarioPin>>,
+    ended: Vec<Option<Env>>,
 }
 
 /// N envs of one configuration.
@@ -94,6 +95,9 @@ pub struct BatchSim {
     config: Arc<SimConfig>,
     envs: Vec<Env>,
     pins: Vec<Option<ScenarioPin>>,
+    /// Per env, as the last step left it when that step ended its episode (the
+    /// autoreset replaced `envs[i]`); `None` for envs that ran on.
+    ended: Vec<Option<Env>>,
     pool: Option<rayon::ThreadPool>,
 }
 
@@ -107,7 +111,7 @@ impl BatchSim {
         let config = Arc::new(config);
         let sensor = Arc::new(RaySensor::new(&config.sensor));
         let envs = (0..num_envs).map(|i| Env::with_shared(Arc::clone(&config), Arc::clone(&sensor), seed, i)).collect();
-        Ok(Self { config, envs, pins: vec![None; num_envs], pool: None })
+        Ok(Self { config, envs, pins: vec![None; num_envs], ended: vec![None; num_envs], pool: None })
     }
 
     /// Steps on a dedicated pool of `threads` threads instead of rayon's global pool.
@@ -143,6 +147,12 @@ impl BatchSim {
         &self.envs
     }
 
+    /// Env `i` as the last step left it: the state its episode ended in if that step
+    /// ended it (before the autoreset), else its current state.
+    pub fn last_step_env(&self, i: usize) -> Option<&Env> {
+        self.ended.get(i)?.as_ref().or_else(|| self.envs.get(i))
+    }
+
     /// Resets every env. `seed` restarts each env's stream from (seed, index);
     /// `pins` (one entry per env) fixes scenario elements until the next reset call.
     /// Writes the observations into `obs` (N × obs_size).
@@ -158,6 +168,7 @@ impl BatchSim {
             }
         }
         self.pins = pins;
+        self.ended.iter_mut().for_each(|e| *e = None);
         let Self { envs, pins, pool, .. } = self;
         in_pool(pool.as_ref(), || {
             envs.par_iter_mut().zip(pins.par_iter()).zip(obs.par_chunks_mut(k)).for_each(|((env, pin), o)| {
@@ -187,18 +198,23 @@ impl BatchSim {
         if let Some(bad) = actions.iter().position(|a| !a.is_finite()) {
             return Err(SimError::NonFiniteAction { env: bad / ACTION_SIZE, component: bad % ACTION_SIZE });
         }
-        let Self { envs, pins, pool, .. } = self;
+        let Self { envs, pins, pool, ended, .. } = self;
         let StepOutputs { obs, reward, terminated, truncated, outcome, final_obs, reward_terms } = out;
         let rows: Vec<Row<'_>> = envs
             .iter_mut()
-            .zip(pins.iter())
+            .zip(pins.iter().zip(ended.iter_mut()))
             .zip(actions.chunks(ACTION_SIZE))
             .zip(obs.chunks_mut(k).zip(final_obs.chunks_mut(k)))
             .zip(reward_terms.chunks_mut(4).zip(reward.iter_mut()))
             .zip(terminated.iter_mut().zip(truncated.iter_mut()).zip(outcome.iter_mut()))
-            .map(|(((((env, pin), action), (obs, final_obs)), (terms, reward)), ((terminated, truncated), outcome))| {
-                Row { env, pin, action, obs, final_obs, terms, reward, terminated, truncated, outcome }
-            })
+            .map(
+                |(
+                    ((((env, (pin, ended)), action), (obs, final_obs)), (terms, reward)),
+                    ((terminated, truncated), outcome),
+                )| {
+                    Row { env, pin, ended, action, obs, final_obs, terms, reward, terminated, truncated, outcome }
+                },
+            )
             .collect();
         match pool {
             // One thread or one env: run on the caller's thread; waking a pool would
@@ -213,7 +229,7 @@ impl BatchSim {
 
     /// An exact copy of the state (envs, RNG streams, pins).
     pub fn snapshot(&self) -> BatchSnapshot {
-        BatchSnapshot { envs: self.envs.clone(), pins: self.pins.clone() }
+        BatchSnapshot { envs: self.envs.clone(), pins: self.pins.clone(), ended: self.ended.clone() }
     }
 
     /// Returns to a snapshot of this batch; stepping on repeats the same results.
@@ -230,6 +246,7 @@ impl BatchSim {
         }
         self.envs.clone_from(&snapshot.envs);
         self.pins.clone_from(&snapshot.pins);
+        self.ended.clone_from(&snapshot.ended);
         Ok(())
     }
 }
@@ -238,6 +255,7 @@ impl BatchSim {
 struct Row<'a> {
     env: &'a mut Env,
     pin: &'a Option<ScenarioPin>,
+    ended: &'a mut Option<Env>,
     action: &'a [f32],
     obs: &'a mut [f32],
     final_obs: &'a mut [f32],
@@ -259,7 +277,13 @@ impl Row<'_> {
         *self.terminated = step.outcome.is_terminal();
         *self.truncated = step.outcome == Outcome::Timeout;
         *self.outcome = step.outcome as i8;
-        if step.outcome != Outcome::Running {
+        if step.outcome == Outcome::Running {
+            *self.ended = None;
+        } else {
+            match self.ended {
+                Some(kept) => kept.clone_from(self.env),
+                None => *self.ended = Some(self.env.clone()),
+            }
             self.env.reset_validated(self.pin.as_ref());
         }
         self.obs.copy_from_slice(self.env.observation());
@@ -327,6 +351,7 @@ impl BatchSim {
         }
         self.envs = envs;
         self.pins = saved.pins;
+        self.ended.iter_mut().for_each(|e| *e = None);
         Ok(())
     }
 }
