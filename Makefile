@@ -1,5 +1,5 @@
 # The project's one entry point, for people (README) and CI (.ci/run) alike.
-#   make run     install everything, then the main job
+#   make run     install everything, then the main job (train QC-SAC, evaluate it)
 #   make test    every check: Rust format, clippy, cargo test; Python lint, types, stub, pytest
 #   make bench   Rust and Python throughput, side by side
 SHELL := bash
@@ -26,8 +26,16 @@ $(INSTALLED): pyproject.toml $(RUST_SOURCES)
 	$(BIN)/maturin develop --release --extras dev
 	touch $@
 
+# The main job: QC-SAC on the built-in benchmark and demonstrations. Run it again to
+# continue from the last checkpoint.
+MAIN_RUN := $(RUNS)/qcsac-full-0
 run: install
-	$(BIN)/python -m qcsac.rollout --episodes 200 --seed 0 --json $(RUNS)/rollout.json --gif-dir $(RUNS)
+	if [ -f $(MAIN_RUN)/checkpoint.pt ]; then \
+		$(BIN)/python -m qcsac.train --resume $(MAIN_RUN) --json $(MAIN_RUN).json; \
+	else \
+		$(BIN)/python -m qcsac.train --method qcsac --ablation full --seed 0 --out $(MAIN_RUN) --json $(MAIN_RUN).json; \
+	fi
+	$(BIN)/python -m qcsac.evaluate $(MAIN_RUN) --episodes 500 --seed 0 --json $(MAIN_RUN)-eval.json
 
 lint: install
 	cargo fmt --all --check
@@ -49,6 +57,7 @@ bench: install
 	mkdir -p $(RUNS)
 	cargo bench -p vehicle_sim --bench throughput -- --json $(abspath $(RUNS))/bench_rust.json
 	$(BIN)/python -m qcsac.bench --json $(RUNS)/bench_python.json --compare $(RUNS)/bench_rust.json
+	$(BIN)/python -m qcsac.bench --learner --json $(RUNS)/bench_learner.json
 
 clean:
 	rm -rf $(VENV) $(RUNS) target

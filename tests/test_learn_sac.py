@@ -29,6 +29,16 @@ def episode_return(learner: Learner, x0: np.ndarray) -> float:
 
 
 def test_sac_learns_to_reach_the_origin() -> None:
+    # One intra-op thread: the same floating-point sums (and so the same run) on any machine.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        run_budget()
+    finally:
+        torch.set_num_threads(threads)
+
+
+def run_budget() -> None:
     settings = TrainSettings(method="sac", hidden=64, batch_size=64, seed=0, lr=1e-3)
     learner = Learner(settings, 1, 1, obs_scale=np.ones(1, dtype=np.float32))
     buffer = ReplayBuffer(10_000, 1, 1)

@@ -140,7 +140,7 @@ class Learner:
     @property
     def alpha(self) -> float:
         """The current temperature α."""
-        return float(self.log_alpha.exp())
+        return float(self.log_alpha.detach().exp())
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimisers, temperature and the sampling generator."""

@@ -1,0 +1,65 @@
+"""The built-in demonstration set: made by ``generate`` with a fixed seed, cached on first use.
+
+No data file is shipped; the set is rebuilt (a few seconds) wherever it is missing. The
+cache name carries a digest of everything that shapes the data (driver settings, the
+simulator's defaults, the episode count, seed, file format and ``DEMONSTRATOR_REVISION``),
+so a change to any of them makes a fresh set rather than reusing a stale one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from qcsac.demos.dataset import DemoFormatError
+from qcsac.demos.generate import generate
+from qcsac.demos.settings import DemonstratorSettings
+from qcsac.demos.storage import FORMAT_VERSION, load, save
+from qcsac.sim import default_config
+
+BUILTIN_EPISODES = 200
+"""Episodes in the built-in set, as many as the paper's human set."""
+BUILTIN_SEED = 0
+"""Seed of the built-in set."""
+DEMONSTRATOR_REVISION = 1
+"""Bump when the demonstrator's code changes what it does, so cached sets are remade."""
+
+CACHE_ENV = "QCSAC_CACHE"
+"""Environment variable naming the cache folder."""
+
+
+def cache_dir() -> Path:
+    """``$QCSAC_CACHE``, else ``data/cache`` of the source checkout, else ``~/.cache/qcsac``."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    checkout = Path(__file__).resolve().parents[3]
+    if (checkout / "pyproject.toml").is_file():
+        return checkout / "data" / "cache"
+    return Path.home() / ".cache" / "qcsac"
+
+
+def builtin_key() -> str:
+    """A digest of everything that makes the built-in set."""
+    recipe = {
+        "episodes": BUILTIN_EPISODES,
+        "seed": BUILTIN_SEED,
+        "settings": DemonstratorSettings().to_dict(),
+        "config": default_config(),
+        "format_version": FORMAT_VERSION,
+        "revision": DEMONSTRATOR_REVISION,
+    }
+    return hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def builtin_path() -> Path:
+    """The built-in set's file, made now if it is missing or unreadable."""
+    path = cache_dir() / f"demos-builtin-{builtin_key()}.npz"
+    if path.is_file():
+        try:
+            load(path)
+            return path
+        except DemoFormatError:
+            pass  # a damaged cache is remade below
+    return save(path, generate(BUILTIN_EPISODES, BUILTIN_SEED))

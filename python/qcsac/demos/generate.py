@@ -1,0 +1,111 @@
+"""Runs the demonstrator on the benchmark and records its episodes as a ``DemoDataset``.
+
+Episode e of ``generate(episodes, seed)`` is the scenario env e of ``BatchSim(episodes,
+seed)`` starts with (its stream is fixed by (seed, e) alone), driven by a driver whose
+random choices come from ``numpy`` seeded with (seed, e). The episodes run in waves of
+up to ``num_envs`` pinned scenarios on one batch, so the data does not depend on the
+batch size or thread count.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+from typing import Any
+
+import numpy as np
+
+from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
+from qcsac.demos.demonstrator import Demonstrator, draw_episode
+from qcsac.demos.settings import DemonstratorSettings
+from qcsac.sim import BatchSim, Outcome
+
+_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
+
+
+def episode_rng(seed: int, episode: int) -> np.random.Generator:
+    """The driver's random stream for one episode, fixed by (seed, episode) alone."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, episode])))
+
+
+def versions() -> dict[str, str]:
+    """Versions of what made the data, for a dataset's settings."""
+    return {"qcsac": importlib.metadata.version("qcsac"), "numpy": np.__version__}
+
+
+def generate(
+    episodes: int,
+    seed: int,
+    settings: DemonstratorSettings | None = None,
+    config: dict[str, Any] | None = None,
+    *,
+    num_envs: int = 256,
+    threads: int | None = None,
+) -> DemoDataset:
+    """``episodes`` demonstrator episodes of the benchmark (with ``config`` overrides), seeded by ``seed``."""
+    if episodes < 0:
+        raise ValueError(f"episodes must be >= 0, got {episodes}")
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0, got {seed}")
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+    settings = settings or DemonstratorSettings()
+    sampler = BatchSim(max(episodes, 1), seed=seed, config=config, threads=1)
+    scenarios, full_config = sampler.scenarios()[:episodes], sampler.config()
+    recorded: list[Episode] = []
+    for first in range(0, episodes, num_envs):
+        wave = scenarios[first : first + num_envs]
+        draws = [episode_rng(seed, first + k) for k in range(len(wave))]
+        recorded += _run_wave(wave, draws, settings, config, threads)
+    provenance = {
+        "source": "demonstrator",
+        "seed": seed,
+        "episodes": episodes,
+        "demonstrator": settings.to_dict(),
+        "config_overrides": config or {},
+        "config": full_config,
+        "versions": versions(),
+    }
+    return from_episodes(recorded, provenance, observation_size=sampler.observation_size)
+
+
+def _run_wave(
+    scenarios: list[dict[str, Any]],
+    rngs: list[np.random.Generator],
+    settings: DemonstratorSettings,
+    config: dict[str, Any] | None,
+    threads: int | None,
+) -> list[Episode]:
+    """Drives one batch of pinned scenarios until each has ended once."""
+    n = len(scenarios)
+    sim = BatchSim(n, seed=0, config=config, threads=threads)
+    driver = Demonstrator(settings, sim.config(), n)
+    obs = sim.reset(scenarios=scenarios)
+    driver.start(np.arange(n), obs, [draw_episode(settings, rng, driver.max_steps) for rng in rngs])
+    observations, actions, rewards = [], [], []
+    running = np.ones(n, dtype=bool)
+    lengths = np.zeros(n, dtype=np.int64)
+    outcomes = np.zeros(n, dtype=np.int8)
+    final = np.zeros_like(obs)
+    while running.any():
+        action = np.clip(driver.act(obs), -1.0, 1.0)
+        next_obs, reward, terminated, truncated, info = sim.step(action)
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(reward)
+        # An ended env restarts its pinned scenario at once; only its first run is kept.
+        ended = running & (terminated | truncated)
+        final[ended] = info["final_obs"][ended]
+        outcomes[ended] = info["outcome"][ended]
+        lengths[ended] = len(rewards)
+        running &= ~ended
+        obs = next_obs
+    obs_steps, action_steps, reward_steps = np.stack(observations), np.stack(actions), np.stack(rewards)
+    return [
+        Episode(
+            observations=np.concatenate([obs_steps[: lengths[k], k], final[k][None]]),
+            actions=action_steps[: lengths[k], k],
+            rewards=reward_steps[: lengths[k], k],
+            outcome=_OUTCOME_LABELS[outcomes[k]],
+        )
+        for k in range(n)
+    ]
