@@ -221,7 +221,12 @@ impl BatchSim {
             // cost more than a small batch's step.
             Some(pool) if pool.current_num_threads() == 1 => rows.into_iter().for_each(Row::step),
             _ if n == 1 => rows.into_iter().for_each(Row::step),
-            Some(pool) => pool.install(|| rows.into_par_iter().for_each(Row::step)),
+            Some(pool) => {
+                // A few contiguous blocks per thread: each thread's envs stay in its own
+                // cache and work stealing only evens out the tail.
+                let chunk = (n / (4 * pool.current_num_threads())).max(1);
+                pool.install(|| rows.into_par_iter().with_min_len(chunk).for_each(Row::step))
+            }
             None => rows.into_par_iter().for_each(Row::step),
         }
         Ok(())
