@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import assert_same_dataset
 from qcsac.demos import DemoDataset, DemoFormatError, Episode, concat, from_episodes, load, save
 from qcsac.demos.storage import FORMAT_VERSION
 
@@ -32,16 +33,6 @@ def dataset() -> DemoDataset:
     return from_episodes(episodes, {"source": "test", "seed": 7, "nested": {"a": [1, 2]}})
 
 
-def assert_same(a: DemoDataset, b: DemoDataset) -> None:
-    for f in dataclasses.fields(DemoDataset):
-        x, y = getattr(a, f.name), getattr(b, f.name)
-        if isinstance(x, np.ndarray):
-            assert x.dtype == y.dtype, f.name
-            np.testing.assert_array_equal(x, y, err_msg=f.name)
-        else:
-            assert x == y, f.name
-
-
 def test_layout_of_a_dataset(dataset: DemoDataset) -> None:
     assert (dataset.num_steps, dataset.num_episodes) == (12, 3)
     np.testing.assert_array_equal(dataset.episode_starts, [0, 5, 8])
@@ -60,7 +51,7 @@ def test_layout_of_a_dataset(dataset: DemoDataset) -> None:
 
 def test_round_trip_is_lossless(tmp_path: Path, dataset: DemoDataset) -> None:
     path = save(tmp_path / "demos.npz", dataset)
-    assert_same(load(path), dataset)
+    assert_same_dataset(load(path), dataset)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["demos.npz"]
 
 
@@ -76,7 +67,7 @@ def test_append_and_concat(dataset: DemoDataset) -> None:
     assert grown.num_episodes == 4 and grown.num_steps == 14
     assert grown.settings == dataset.settings
     np.testing.assert_array_equal(grown.observations[:12], dataset.observations)
-    assert_same(concat([dataset]), dataset)
+    assert_same_dataset(concat([dataset]), dataset)
     again = grown.episode(3)
     np.testing.assert_array_equal(again.observations, episode(2, "collision", 3).observations)
 

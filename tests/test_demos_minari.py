@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from qcsac.demos import DemoDataset, from_minari, generate, to_minari
+from conftest import assert_same_dataset
+from qcsac.demos import from_minari, generate, to_minari
 
 minari = pytest.importorskip("minari")
 pytest.importorskip("h5py")
@@ -21,14 +21,7 @@ def test_round_trip_through_minari(tmp_path: Path) -> None:
     assert opened.total_episodes == 5 and opened.total_steps == data.num_steps
     first = next(opened.iterate_episodes([0]))
     np.testing.assert_array_equal(first.observations[:-1], data.observations[: data.episode_lengths[0]])
-    back = from_minari(path)
-    for f in dataclasses.fields(DemoDataset):
-        x, y = getattr(data, f.name), getattr(back, f.name)
-        if isinstance(x, np.ndarray):
-            assert x.dtype == y.dtype, f.name
-            np.testing.assert_array_equal(x, y, err_msg=f.name)
-        else:
-            assert x == y, f.name
+    assert_same_dataset(data, from_minari(path))
 
 
 def test_export_refuses_to_overwrite(tmp_path: Path) -> None:
