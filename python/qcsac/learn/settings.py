@@ -115,9 +115,14 @@ class TrainSettings:
         return self.method == "qcsac" and self.ablation in ("full", "no-qnfd")
 
     @property
+    def samples_demos(self) -> bool:
+        """Each gradient step draws a demonstration batch B_BC (for the actor or the critics)."""
+        return self.method in ("qcsac", "bcsac", "bc") or self.uses_qnfd
+
+    @property
     def uses_demos(self) -> bool:
-        """The run loads a demonstration set at all."""
-        return self.method in ("qcsac", "bcsac", "bc") or self.uses_qnfd or self.uses_sddu
+        """The run loads a demonstration set at all (SDDU alone grows one without sampling it)."""
+        return self.samples_demos or self.uses_sddu
 
     @property
     def uses_critics(self) -> bool:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -99,14 +100,14 @@ class Trainer:
             from tqdm import tqdm
 
             bar = tqdm(total=s.episodes, initial=self.episodes_done, unit="ep", dynamic_ncols=True)
-        recent: list[tuple[float, bool]] = []
+        recent: deque[tuple[float, bool]] = deque(maxlen=100)
         start = time.perf_counter() - self.wall
         try:
             while self.episodes_done < s.episodes:
                 before = self.episodes_done
                 finished = self._iteration(start)
                 for row in finished:
-                    recent = ([*recent, (float(row["return"]), row["outcome"] == "success")])[-100:]
+                    recent.append((float(row["return"]), row["outcome"] == "success"))
                 if bar is not None and finished:
                     bar.update(self.episodes_done - before)
                     bar.set_postfix(
@@ -188,8 +189,7 @@ class Trainer:
         s = self.settings
         g = self.learner.generator
         rl = self.replay.sample(s.batch_size, g, s.fer_scale if s.fer else None) if s.uses_critics else None
-        needs_demo = self.demo_set is not None and (s.method in ("qcsac", "bcsac", "bc") or s.uses_qnfd)
-        demo = self.demo_set.sample(s.demo_batch_size, g) if needs_demo and self.demo_set is not None else None
+        demo = self.demo_set.sample(s.demo_batch_size, g) if s.samples_demos and self.demo_set is not None else None
         self.learner.update(rl, demo)
         self.updates += 1
 
