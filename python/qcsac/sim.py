@@ -34,6 +34,7 @@ class Outcome(enum.IntEnum):
     OFFROAD = 3
     SPIN = 4
     TIMEOUT = 5
+    STALLED = 6
 
     @property
     def label(self) -> str:

@@ -313,7 +313,7 @@ struct SavedBatch {
 }
 
 /// Version of the saved-state format.
-const SAVED_FORMAT: u32 = 1;
+const SAVED_FORMAT: u32 = 2;
 
 impl BatchSim {
     /// The whole dynamic state (every env's car, scenario, episode counters and RNG

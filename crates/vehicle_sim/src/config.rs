@@ -153,7 +153,8 @@ fn validate_vehicle(v: &VehicleParams) -> Result<()> {
     positive("vehicle.steering.max_rate", v.steering.max_rate)?;
     non_negative("vehicle.aero.air_density", v.aero.air_density)?;
     non_negative("vehicle.aero.drag_area", v.aero.drag_area)?;
-    positive("vehicle.slip.speed_floor", v.slip.speed_floor)
+    positive("vehicle.slip.speed_floor", v.slip.speed_floor)?;
+    non_negative("vehicle.slip.rest_speed", v.slip.rest_speed)
 }
 
 /// Merges `patch` into `base` in place, checking keys and value kinds against it.

@@ -41,6 +41,7 @@ pub(crate) struct EnvState {
     steps: u32,
     kick: KickPulse,
     grip_steps: u32,
+    slow_steps: u32,
     obs: Vec<f32>,
 }
 
@@ -69,6 +70,8 @@ pub struct Env {
     steps: u32,
     kick: KickPulse,
     grip_steps: u32,
+    /// Consecutive steps below the stall speed.
+    slow_steps: u32,
     obs: Vec<f32>,
 }
 
@@ -98,6 +101,7 @@ impl Env {
             steps: 0,
             kick: KickPulse::default(),
             grip_steps: 0,
+            slow_steps: 0,
         };
         env.start_episode();
         env
@@ -131,6 +135,7 @@ impl Env {
         self.steps = 0;
         self.kick = KickPulse::default();
         self.grip_steps = 0;
+        self.slow_steps = 0;
         self.observe((0.0, 0.0));
     }
 
@@ -170,6 +175,7 @@ impl Env {
         if self.kick.triggered {
             self.grip_steps = if beta.abs() < c.termination.grip_side_slip { self.grip_steps + 1 } else { 0 };
         }
+        self.slow_steps = if self.state.speed() < c.termination.stall_speed { self.slow_steps + 1 } else { 0 };
         let pose = self.footprint_pose();
         let half = (0.5 * v.chassis.length, 0.5 * v.chassis.width);
         let rear_x = footprint_corners(&pose, half).iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
@@ -179,7 +185,7 @@ impl Env {
             side_slip: beta,
             grip_steps: self.grip_steps,
             passed_obstacles: rear_x > self.world.last_obstacle_end(),
-            speed: self.state.speed(),
+            slow_time: f64::from(self.slow_steps) * c.timing.control_dt,
             time: self.time(),
         });
         let min_ray = self.obs[index::RAYS..].iter().fold(f32::INFINITY, |m, &d| m.min(d));
@@ -290,6 +296,7 @@ impl Env {
             steps: self.steps,
             kick: self.kick,
             grip_steps: self.grip_steps,
+            slow_steps: self.slow_steps,
             obs: self.obs.clone(),
         }
     }
@@ -315,6 +322,7 @@ impl Env {
         self.steps = saved.steps;
         self.kick = saved.kick;
         self.grip_steps = saved.grip_steps;
+        self.slow_steps = saved.slow_steps;
         self.obs = saved.obs;
         Ok(())
     }

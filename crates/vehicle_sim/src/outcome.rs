@@ -1,4 +1,6 @@
-//! How an episode ends (SPEC §6): collision, off-road, spin, success, or the timeout.
+//! How an episode ends: collision, off-road, spin, stalled, success, or the timeout
+//! (the paper's section IV-E, with benchmark v1's rules: a success passes every
+//! obstacle, and a car that stops before them has stalled; see `docs/benchmark.md`).
 
 use crate::error::{positive, within, Result};
 use serde::{Deserialize, Serialize};
@@ -10,7 +12,7 @@ pub enum Outcome {
     /// Still going.
     #[default]
     Running = 0,
-    /// Grip regained and every obstacle passed (or the car stands still).
+    /// Every obstacle passed and grip regained (never a standing car).
     Success = 1,
     /// The footprint intersects an obstacle.
     Collision = 2,
@@ -20,12 +22,22 @@ pub enum Outcome {
     Spin = 4,
     /// The time limit ran out (truncation, no terminal reward).
     Timeout = 5,
+    /// The car stood (below the stall speed for the stall time) before passing every
+    /// obstacle: it blocks the road, a failure like the others.
+    Stalled = 6,
 }
 
 impl Outcome {
     /// All outcomes in code order.
-    pub const ALL: [Outcome; 6] =
-        [Outcome::Running, Outcome::Success, Outcome::Collision, Outcome::Offroad, Outcome::Spin, Outcome::Timeout];
+    pub const ALL: [Outcome; 7] = [
+        Outcome::Running,
+        Outcome::Success,
+        Outcome::Collision,
+        Outcome::Offroad,
+        Outcome::Spin,
+        Outcome::Timeout,
+        Outcome::Stalled,
+    ];
 
     /// Lower-case name (`"collision"`).
     pub fn name(self) -> &'static str {
@@ -36,6 +48,7 @@ impl Outcome {
             Outcome::Offroad => "offroad",
             Outcome::Spin => "spin",
             Outcome::Timeout => "timeout",
+            Outcome::Stalled => "stalled",
         }
     }
 
@@ -43,7 +56,7 @@ impl Outcome {
     pub fn terminal_sign(self) -> f64 {
         match self {
             Outcome::Success => 1.0,
-            Outcome::Collision | Outcome::Offroad | Outcome::Spin => -1.0,
+            Outcome::Collision | Outcome::Offroad | Outcome::Spin | Outcome::Stalled => -1.0,
             Outcome::Running | Outcome::Timeout => 0.0,
         }
     }
@@ -64,8 +77,11 @@ pub struct TerminationParams {
     pub grip_side_slip: f64,
     /// Consecutive grip steps after the kick needed for success (100 = 5 s).
     pub grip_steps: u32,
-    /// Speed below which the car counts as standing still [m/s].
-    pub standstill_speed: f64,
+    /// Speed below which the car counts as stopping [m/s].
+    pub stall_speed: f64,
+    /// Time below the stall speed, before every obstacle is passed, that ends the
+    /// episode as stalled [s].
+    pub stall_time: f64,
     /// Episode length limit [s].
     pub timeout: f64,
 }
@@ -76,7 +92,8 @@ impl Default for TerminationParams {
             spin_side_slip: 37f64.to_radians(),
             grip_side_slip: 1f64.to_radians(),
             grip_steps: 100,
-            standstill_speed: 0.1,
+            stall_speed: 1.0,
+            stall_time: 2.0,
             timeout: 30.0,
         }
     }
@@ -87,7 +104,8 @@ impl TerminationParams {
     pub fn validate(&self) -> Result<()> {
         within("termination.spin_side_slip", self.spin_side_slip, 1e-6, std::f64::consts::PI)?;
         within("termination.grip_side_slip", self.grip_side_slip, 0.0, self.spin_side_slip)?;
-        positive("termination.standstill_speed", self.standstill_speed)?;
+        positive("termination.stall_speed", self.stall_speed)?;
+        positive("termination.stall_time", self.stall_time)?;
         positive("termination.timeout", self.timeout)
     }
 }
@@ -105,14 +123,16 @@ pub struct EndChecks {
     pub grip_steps: u32,
     /// The rear of the car is beyond every obstacle.
     pub passed_obstacles: bool,
-    /// Speed [m/s].
-    pub speed: f64,
+    /// Time spent below the stall speed so far, in a row [s]; a success needs 0 (a
+    /// standing car is never a success).
+    pub slow_time: f64,
     /// Episode time [s].
     pub time: f64,
 }
 
 impl TerminationParams {
-    /// The outcome, failures first: collision, off-road, spin, then success, timeout.
+    /// The outcome, failures first: collision, off-road, spin, stalled, then success,
+    /// timeout.
     pub fn outcome(&self, c: &EndChecks) -> Outcome {
         if c.collided {
             Outcome::Collision
@@ -120,7 +140,9 @@ impl TerminationParams {
             Outcome::Offroad
         } else if c.side_slip.abs() > self.spin_side_slip {
             Outcome::Spin
-        } else if c.grip_steps >= self.grip_steps && (c.passed_obstacles || c.speed < self.standstill_speed) {
+        } else if !c.passed_obstacles && c.slow_time >= self.stall_time - 1e-9 {
+            Outcome::Stalled
+        } else if c.grip_steps >= self.grip_steps && c.passed_obstacles && c.slow_time == 0.0 {
             Outcome::Success
         } else if c.time >= self.timeout - 1e-9 {
             Outcome::Timeout

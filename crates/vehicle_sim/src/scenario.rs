@@ -4,13 +4,15 @@
 //! Sampling always draws the same numbers in the same order, whatever is pinned, so
 //! pinning one element (say the kick) leaves the others as they would have been.
 
-use crate::error::{invalid, non_negative, positive, Result, SimError};
+use crate::error::{invalid, non_negative, positive, within, Result, SimError};
 use crate::road::RoadParams;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-/// How scenarios are drawn. Defaults are the benchmark's (SPEC §3); the kick-impulse
-/// range is calibrated (see the crate docs).
+/// How scenarios are drawn. Defaults are benchmark v1's (`docs/benchmark.md`): the
+/// plate at the start, one obstacle always in the ego's lane, a second in another
+/// lane with probability one half; the distance and kick ranges are calibrated
+/// (`CALIBRATION.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ScenarioParams {
@@ -19,7 +21,8 @@ pub struct ScenarioParams {
     /// Lane the ego starts in; `None` is the centre lane.
     pub ego_lane: Option<usize>,
     /// Position of the kick plate along the road [m]; the ego's centre of gravity
-    /// starts at x = 0.
+    /// starts at x = 0, so the rear axle (1.42 m behind it) reaches a plate at 1.5 m
+    /// after 0.15 s: the slide starts before a lane change can.
     pub kick_plate_x: f64,
     /// Duration of the kick's lateral force pulse [s].
     pub kick_duration: f64,
@@ -28,13 +31,12 @@ pub struct ScenarioParams {
     /// Largest kick impulse magnitude [N·s]. Raising it makes more kicks
     /// unrecoverable.
     pub kick_impulse_max: f64,
-    /// Fewest obstacles per episode.
-    pub min_obstacles: usize,
-    /// Most obstacles per episode (< lanes, so a lane is always open).
-    pub max_obstacles: usize,
+    /// Probability of a second obstacle, in a lane other than the ego's.
+    pub second_obstacle_probability: f64,
     /// Nearest obstacle face beyond the kick plate [m].
     pub obstacle_distance_min: f64,
-    /// Farthest obstacle face beyond the kick plate [m].
+    /// Farthest obstacle face beyond the kick plate [m]. Below a braking distance
+    /// from 70 km/h (about 40 m here) an obstacle cannot be stopped for.
     pub obstacle_distance_max: f64,
     /// Obstacle length along the road [m].
     pub obstacle_length: f64,
@@ -47,14 +49,13 @@ impl Default for ScenarioParams {
         Self {
             initial_speed: 70.0 / 3.6,
             ego_lane: None,
-            kick_plate_x: 15.0,
+            kick_plate_x: 1.5,
             kick_duration: 0.1,
             kick_impulse_min: 500.0,
             kick_impulse_max: 1400.0,
-            min_obstacles: 1,
-            max_obstacles: 2,
-            obstacle_distance_min: 30.0,
-            obstacle_distance_max: 70.0,
+            second_obstacle_probability: 0.5,
+            obstacle_distance_min: 10.0,
+            obstacle_distance_max: 40.0,
             obstacle_length: 4.5,
             obstacle_width: 1.8,
         }
@@ -118,14 +119,12 @@ impl ScenarioParams {
         if self.kick_impulse_min > self.kick_impulse_max {
             return Err(invalid("scenario.kick_impulse_min", "must not exceed scenario.kick_impulse_max"));
         }
-        if self.max_obstacles >= road.lanes {
+        within("scenario.second_obstacle_probability", self.second_obstacle_probability, 0.0, 1.0)?;
+        if road.lanes < 3 && self.second_obstacle_probability > 0.0 {
             return Err(invalid(
-                "scenario.max_obstacles",
-                format!("must be fewer than the {} lanes, so one lane stays open", road.lanes),
+                "scenario.second_obstacle_probability",
+                format!("must be 0 on a {}-lane road: two obstacles would leave no lane open", road.lanes),
             ));
-        }
-        if self.min_obstacles > self.max_obstacles {
-            return Err(invalid("scenario.min_obstacles", "must not exceed scenario.max_obstacles"));
         }
         non_negative("scenario.obstacle_distance_min", self.obstacle_distance_min)?;
         non_negative("scenario.obstacle_distance_max", self.obstacle_distance_max)?;
@@ -140,38 +139,31 @@ impl ScenarioParams {
         Ok(())
     }
 
-    /// Draws a scenario, then applies `pin`.
+    /// Draws a scenario, then applies `pin`. The ego lane comes first (pinned or
+    /// not), so the first obstacle stands in the lane the ego actually starts in.
     pub fn sample<R: Rng>(&self, road: &RoadParams, rng: &mut R, pin: Option<&ScenarioPin>) -> Scenario {
         let magnitude = self.kick_impulse_min + (self.kick_impulse_max - self.kick_impulse_min) * rng.random::<f64>();
         let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
-        let count = rng.random_range(self.min_obstacles..=self.max_obstacles);
-        // Partial Fisher–Yates: the first `count` entries are distinct uniform lanes.
-        let mut lanes: Vec<usize> = (0..road.lanes).collect();
-        for i in 0..self.max_obstacles {
-            let j = rng.random_range(i..road.lanes);
-            lanes.swap(i, j);
-        }
-        let distances: Vec<f64> = (0..self.max_obstacles)
-            .map(|_| {
-                self.obstacle_distance_min
-                    + (self.obstacle_distance_max - self.obstacle_distance_min) * rng.random::<f64>()
-            })
-            .collect();
-        let obstacles = (0..count).map(|i| ObstaclePlacement { distance: distances[i], lane: lanes[i] }).collect();
-        let mut scenario = Scenario {
-            kick_impulse: sign * magnitude,
-            obstacles,
-            ego_lane: self.ego_lane.unwrap_or_else(|| road.centre_lane()),
+        let ego_lane = pin.and_then(|p| p.ego_lane).or(self.ego_lane).unwrap_or_else(|| road.centre_lane());
+        let second = rng.random::<f64>() < self.second_obstacle_probability;
+        // A uniform lane among the others: draw from lanes − 1 and skip the ego's.
+        let other = rng.random_range(0..road.lanes - 1);
+        let other_lane = if other >= ego_lane { other + 1 } else { other };
+        let mut distance = || {
+            self.obstacle_distance_min + (self.obstacle_distance_max - self.obstacle_distance_min) * rng.random::<f64>()
         };
+        let (d_ego, d_other) = (distance(), distance());
+        let mut obstacles = vec![ObstaclePlacement { distance: d_ego, lane: ego_lane }];
+        if second {
+            obstacles.push(ObstaclePlacement { distance: d_other, lane: other_lane });
+        }
+        let mut scenario = Scenario { kick_impulse: sign * magnitude, obstacles, ego_lane };
         if let Some(pin) = pin {
             if let Some(j) = pin.kick_impulse {
                 scenario.kick_impulse = j;
             }
             if let Some(obstacles) = &pin.obstacles {
                 scenario.obstacles = obstacles.clone();
-            }
-            if let Some(lane) = pin.ego_lane {
-                scenario.ego_lane = lane;
             }
         }
         scenario

@@ -14,7 +14,7 @@ use crate::fastmath::{atan, sin_cos};
 use crate::powertrain::{wheel_torques, PowertrainParams};
 use crate::steering::SteeringParams;
 use crate::tire::{combined_forces, TireForce, TireParams};
-use crate::wheel::{advance_spin, WheelParams};
+use crate::wheel::{advance_spin, WheelParams, WheelTorques};
 use serde::{Deserialize, Serialize};
 
 /// Every parameter of the car. `Default` is the benchmark's BMW 320i.
@@ -46,11 +46,15 @@ pub struct SlipParams {
     /// modes at standstill (time constant ≈ m·v_floor/ΣK) resolvable by the sub-step.
     /// Lowering it sharpens low-speed behaviour and needs a smaller sub-step.
     pub speed_floor: f64,
+    /// Body speed [m/s] below which a car with its wheels held still and no drive
+    /// torque comes to rest exactly (static friction). Below it the locked tires
+    /// would stop it within milliseconds anyway.
+    pub rest_speed: f64,
 }
 
 impl Default for SlipParams {
     fn default() -> Self {
-        Self { speed_floor: 1.0 }
+        Self { speed_floor: 1.0, rest_speed: 0.01 }
     }
 }
 
@@ -173,16 +177,7 @@ impl VehicleState {
             fx += bx;
             fy += by;
             mz += px * by - py * bx;
-            self.wheel_speed[i] = advance_spin(
-                &p.wheel,
-                self.wheel_speed[i],
-                torques[i],
-                f.fx,
-                f.slip_stiffness * radius * inv_denom[i],
-                dt,
-            );
         }
-        let out = SubstepForces { loads, tires };
         // The kick plate pushes both rear patches alike: a force at the rear axle centre.
         let (kx, ky) = (rear_lateral_force * sin_y, rear_lateral_force * cos_y);
         let (dx, dy) = p.aero.drag(u, v);
@@ -198,6 +193,47 @@ impl VehicleState {
         self.x += self.vx * dt;
         self.y += self.vy * dt;
         self.yaw += self.yaw_rate * dt;
-        out
+
+        // The wheels advance against the body velocity this sub-step reached, not the
+        // one it started from: the tire force is carried to the new slip along its
+        // stiffness. Against the old velocity the slip lags the body by a·dt/v, which
+        // near rest sags the braking deceleration by 15% at 1 ms.
+        let (sin_y, cos_y) = sin_cos(self.yaw);
+        let u = cos_y * self.vx + sin_y * self.vy;
+        let v = -sin_y * self.vx + cos_y * self.vy;
+        let r = self.yaw_rate;
+        for (i, wheel) in WHEELS.iter().enumerate() {
+            let (px, py) = c.wheel_position(*wheel);
+            let (s, co) = steer[i];
+            let wu = co * (u - r * py) + s * (v + r * px);
+            let inv = 1.0 / wu.abs().max(p.slip.speed_floor);
+            let kappa_now = (radius * self.wheel_speed[i] - wu) * inv;
+            let f = tires[i];
+            let fx_now = f.fx + f.slip_stiffness * (kappa_now - kappa[i]);
+            self.wheel_speed[i] =
+                advance_spin(&p.wheel, self.wheel_speed[i], torques[i], fx_now, f.slip_stiffness * radius * inv, dt);
+        }
+        self.settle_at_rest(p, &torques);
+        SubstepForces { loads, tires }
+    }
+
+    /// Static friction: a car whose wheels the brakes (or rolling resistance) hold
+    /// still and whose body has all but stopped, with no drive torque, is at rest,
+    /// exactly. The tires alone would only let its speed decay exponentially, through
+    /// subnormal floats, forever.
+    fn settle_at_rest(&mut self, p: &VehicleParams, torques: &[WheelTorques; 4]) {
+        let rest = p.slip.rest_speed;
+        let half_length = 0.5 * p.chassis.length;
+        if self.wheel_speed.iter().all(|&w| w == 0.0)
+            && torques.iter().all(|t| t.drive == 0.0)
+            && self.vx.hypot(self.vy) < rest
+            && self.yaw_rate.abs() * half_length < rest
+        {
+            self.vx = 0.0;
+            self.vy = 0.0;
+            self.yaw_rate = 0.0;
+            self.a_long = 0.0;
+            self.a_lat = 0.0;
+        }
     }
 }

@@ -14,7 +14,10 @@ fn field_of(overrides: serde_json::Value) -> String {
 #[test]
 fn invalid_settings_name_their_field() {
     assert_eq!(field_of(json!({"road": {"lanes": 1}})), "road.lanes");
-    assert_eq!(field_of(json!({"scenario": {"max_obstacles": 3}})), "scenario.max_obstacles");
+    assert_eq!(
+        field_of(json!({"scenario": {"second_obstacle_probability": 1.5}})),
+        "scenario.second_obstacle_probability"
+    );
     assert_eq!(field_of(json!({"road": {"friction": 0.0}})), "road.friction");
     assert_eq!(field_of(json!({"road": {"friction": -1.0}})), "road.friction");
     assert_eq!(field_of(json!({"timing": {"physics_dt": 0.0}})), "timing.physics_dt");

@@ -1,6 +1,7 @@
 //! Contract: each outcome is detected in a scripted scenario, with the paper's
-//! terminal reward: collision (−50), off-road (−50), spin (−50), success (+50) and
-//! the 30 s timeout (truncation, no terminal reward).
+//! terminal reward: collision (−50), off-road (−50), spin (−50), stalled (−50),
+//! success (+50) and the 30 s timeout (truncation, no terminal reward). A standing
+//! car is never a success.
 
 mod common;
 use vehicle_sim::controller::CounterSteer;
@@ -45,16 +46,47 @@ fn a_caught_kick_with_obstacles_passed_is_a_success() {
     let last = common::run(&mut env, 600, |e| controller.act(e.observation(), &config.vehicle.steering));
     assert_eq!(last.outcome, Outcome::Success);
     assert_eq!(last.terms.terminal, 50.0);
-    // Success needs 100 grip steps after the kick and the obstacle passed.
-    assert!(env.steps() >= 100 + 17);
+    // Success needs 100 grip steps after the kick (the rear axle reaches the plate
+    // at 1.5 m in the third step) and the obstacle passed.
+    assert!(env.steps() >= 100 + 3);
+    let c = env.config();
+    let rear = env.vehicle().x - 0.5 * c.vehicle.chassis.length;
+    assert!(rear > c.scenario.kick_plate_x + 40.0 + c.scenario.obstacle_length);
 }
 
 #[test]
-fn a_car_that_stops_in_grip_succeeds_without_passing_obstacles() {
-    let mut env = common::env_with(SimConfig::default(), &common::pin(0.0, &[(60.0, 0)]));
-    let last = common::run(&mut env, 600, |_| [-1.0, 0.0]);
-    assert_eq!(last.outcome, Outcome::Success);
-    assert!(env.vehicle().speed() < 0.1);
+fn braking_to_a_stop_before_the_obstacle_stalls() {
+    let config = SimConfig::default();
+    let mut env = common::env_with(config.clone(), &common::pin(0.0, &[(60.0, 1)]));
+    let mut stopped_at = None;
+    let last = common::run(&mut env, 600, |e| {
+        if stopped_at.is_none() && e.vehicle().speed() < config.termination.stall_speed {
+            stopped_at = Some(e.steps());
+        }
+        [-1.0, 0.0]
+    });
+    assert_eq!(last.outcome, Outcome::Stalled);
+    assert_eq!(last.terms.terminal, -50.0);
+    assert!(last.outcome.is_terminal());
+    // 2 s (40 steps, the first the one that ended below 1 m/s) then the end, at rest
+    // exactly: no speed decaying through subnormals.
+    assert_eq!(env.steps() - stopped_at.unwrap() + 1, 40);
+    let s = env.vehicle();
+    assert_eq!((s.vx, s.vy, s.yaw_rate), (0.0, 0.0, 0.0));
+    assert!(s.wheel_speed.iter().all(|&w| w == 0.0));
+}
+
+#[test]
+fn a_standing_car_is_never_a_success() {
+    // No obstacle to pass and grip all along, but braked to rest before 100 grip
+    // steps: it stands until the timeout, never succeeding.
+    let mut env = common::env_with(SimConfig::default(), &common::pin(0.0, &[]));
+    let last = common::run(&mut env, 700, |_| [-0.5, 0.0]);
+    assert_eq!(last.outcome, Outcome::Timeout);
+    // With an obstacle ahead it stalls.
+    let mut env = common::env_with(SimConfig::default(), &common::pin(0.0, &[(45.0, 1)]));
+    let last = common::run(&mut env, 600, |_| [-0.5, 0.0]);
+    assert_eq!(last.outcome, Outcome::Stalled);
 }
 
 #[test]

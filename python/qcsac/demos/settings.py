@@ -38,10 +38,10 @@ class DemonstratorSettings:
     """Wanted yaw rate per radian of heading error against the wanted heading [1/s]; steered
     kinematically (road-wheel angle = wanted yaw rate × wheelbase / speed), so the heading settles
     equally fast at any speed. 3.5 is the reference counter-steer's 0.5 rad/rad at 70 km/h."""
-    lane_gain: float = 1.0
+    lane_gain: float = 1.5
     """Wanted lateral speed per metre between the car and the chosen lane's centre [1/s]; keep it
     well below ``heading_gain`` or the car weaves."""
-    lane_change_speed: float = 2.0
+    lane_change_speed: float = 5.0
     """Largest wanted lateral speed when changing lanes [m/s]; raise it for sharper lane changes.
     Held as a speed, not a heading, so a slow car turns more to change lanes in the same time."""
     steer_tracking_gain: float = 20.0
@@ -62,13 +62,13 @@ class DemonstratorSettings:
     perception_delay_steps: tuple[int, int] = (0, 1)
     """Range (inclusive) of the per-episode perception delay [control steps of 50 ms]: the driver
     acts on the observation this many steps old throughout. (0, 0) is none."""
-    reaction_delay_steps: tuple[int, int] = (2, 6)
+    reaction_delay_steps: tuple[int, int] = (1, 3)
     """Range (inclusive) of the per-episode reaction time to the slide [control steps]: from
     noticing it the driver's hands hold the wheel still this long before responding. (0, 0) is none."""
-    gain_bias: float = 0.3
+    gain_bias: float = 0.1
     """Log of the median per-episode multiplier on the counter-steer gains (side slip and yaw rate)
     [-]; > 0 over-corrects, < 0 under-corrects, 0 is the skilled gains."""
-    gain_spread: float = 0.3
+    gain_spread: float = 0.2
     """Standard deviation of the log of that multiplier across episodes [-]; 0 gives every episode
     the same gains."""
     steer_lag: float = 0.12
@@ -78,11 +78,11 @@ class DemonstratorSettings:
     """Standard deviation of the driver's steering error [rad of road-wheel angle]; 0 is none."""
     steer_noise_time: float = 0.4
     """Correlation time of that error (AR(1)) [s]: a slow wander rather than white jitter."""
-    wrong_way_probability: float = 0.2
+    wrong_way_probability: float = 0.1
     """Chance per episode that the first reaction to the slide steers the wrong way [-]."""
     wrong_way_duration: float = 0.3
     """How long the wrong-way reaction lasts once the slide is noticed [s]."""
-    panic_brake_probability: float = 0.3
+    panic_brake_probability: float = 0.15
     """Chance per episode that the driver stamps on the brake when the slide is noticed [-]."""
     panic_brake_pedal: float = -0.8
     """Pedal of a panic brake [-1, 0]; the car has no ABS, so this locks the wheels on the half-grip road."""
@@ -99,16 +99,16 @@ class DemonstratorSettings:
     """Range of the per-episode time to reach an obstacle at which the driver notices it [s];
     obstacles farther away (distance over speed) are ignored when choosing a lane. A time, not a
     distance, because a driver looks as far ahead as the speed calls for; 1000 s sees all the rays see."""
-    wrong_lane_probability: float = 0.8
+    wrong_lane_probability: float = 0.2
     """Chance per episode that the driver picks the lane to swerve into from the nearest obstacle
     alone, missing a farther one in that lane, and has to swerve again when it gets close [-]."""
-    fixation_probability: float = 0.8
+    fixation_probability: float = 0.1
     """Chance per episode that the driver steers for the nearest obstacle it notices instead of away
     from it (target fixation: a driver goes where it looks) [-]."""
     swerve_gain: float = 1.2
     """Multiplier on ``lane_gain`` and ``lane_change_speed`` [-]: a novice yanks the wheel to change
     lanes, which on the half-grip road can start a second slide. 1 is the skilled driver."""
-    lane_misjudge_probability: float = 0.8
+    lane_misjudge_probability: float = 0.1
     """Chance per episode that the driver places every obstacle one lane off (to a random side, the
     same all episode), so it may swerve for an obstacle that is not in its way or into one that is [-]."""
 

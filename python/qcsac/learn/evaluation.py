@@ -1,10 +1,13 @@
 """Evaluation as in the paper's Table I: N random test scenarios, deterministic actions,
 success rate and the count of each failure outcome.
 
-Scenario seeds are disjoint from training's by construction: the simulator's env
-streams hash (seed, env index), and evaluation seeds live in their own range
-(:data:`EVAL_SEED_BASE` + S for ``qcsac.evaluate``, :data:`HELD_OUT_SEED_BASE` + S for
-the periodic held-out evaluation during training) while training uses S itself.
+Seeding. The simulator's env streams hash (seed, env index). Test episode k of
+evaluation seed S is the first episode of env k of simulator seed
+:data:`EVAL_SEED_BASE` + S (:data:`HELD_OUT_SEED_BASE` + S for the periodic held-out
+evaluation during training; training uses S itself), all in one batch: episode k is
+the same for any episode count, and no two (S, k) share a stream, so evaluations of
+different seeds never overlap. :func:`test_scenarios` lists them, which is how the
+avoidability oracle (``qcsac.oracle``) labels exactly the scenarios evaluated.
 """
 
 from __future__ import annotations
@@ -13,31 +16,38 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from qcsac.sim import BatchSim, Outcome
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
-MAX_PARALLEL = 500
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
 
+def test_batch(
+    episodes: int, sim_seed: int, config: dict[str, Any] | None = None
+) -> tuple[BatchSim, NDArray[np.float32]]:
+    """A batch whose env k is about to play test episode k of ``sim_seed``, and its observations."""
+    sim = BatchSim(episodes, seed=sim_seed, config=config)
+    return sim, sim.reset()
+
+
+def test_scenarios(episodes: int, seed: int, config: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """The scenarios of ``qcsac.evaluate``'s test episodes 0 … episodes − 1 of seed ``seed``."""
+    return test_batch(episodes, EVAL_SEED_BASE + seed, config)[0].scenarios()
+
+
 def run_episodes(policy: Policy, episodes: int, sim_seed: int, config: dict[str, Any] | None = None) -> list[Outcome]:
     """The outcome of the first episode of envs 0 … episodes − 1 of ``sim_seed``."""
-    outcomes: list[Outcome] = []
-    for start in range(0, episodes, MAX_PARALLEL):
-        n = min(MAX_PARALLEL, episodes - start)
-        # Env i's scenarios depend only on (seed, i): chunking keeps episode k the same.
-        sim = BatchSim(n, seed=sim_seed + start, config=config)
-        obs = sim.reset()
-        result = np.zeros(n, dtype=np.int8)
-        while (result == 0).any():
-            obs, _, _, _, info = sim.step(np.asarray(policy(obs), dtype=np.float32))
-            ended = (info["outcome"] != 0) & (result == 0)
-            result[ended] = info["outcome"][ended]
-        outcomes.extend(Outcome(int(o)) for o in result)
-    return outcomes
+    sim, obs = test_batch(episodes, sim_seed, config)
+    result = np.zeros(episodes, dtype=np.int8)
+    while (result == 0).any():
+        obs, _, _, _, info = sim.step(np.asarray(policy(obs), dtype=np.float32))
+        ended = (info["outcome"] != 0) & (result == 0)
+        result[ended] = info["outcome"][ended]
+    return [Outcome(int(o)) for o in result]
 
 
 def summarize(outcomes: list[Outcome]) -> dict[str, Any]:
