@@ -54,8 +54,8 @@ impl Default for ScenarioParams {
             kick_impulse_min: 500.0,
             kick_impulse_max: 1400.0,
             second_obstacle_probability: 0.5,
-            obstacle_distance_min: 10.0,
-            obstacle_distance_max: 40.0,
+            obstacle_distance_min: 13.0,
+            obstacle_distance_max: 43.0,
             obstacle_length: 4.5,
             obstacle_width: 1.8,
         }

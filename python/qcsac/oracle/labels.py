@@ -1,0 +1,313 @@
+"""Avoidability labels of test scenarios: the search (bank, then CEM), the label file,
+its cache, and the replay that proves each ``avoidable`` label.
+
+A label file holds, per test episode k of ``qcsac.evaluate --seed S``, whether it is
+``avoidable`` (with the successful actions, float32 [pedal, steering rate] per step,
+and a digest of the observation at success) or ``not found`` within the budget, plus
+the budget and the config digest it was computed for. Labels are cached under the
+project's cache folder by (config digest, seed, episode count), so evaluation finds
+them without recomputing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from qcsac.demos.builtin import cache_dir
+from qcsac.learn.evaluation import test_scenarios
+from qcsac.oracle import cem, manoeuvres
+from qcsac.oracle.rollout import progress_score, roll_out
+from qcsac.sim import BatchSim, Outcome
+
+FORMAT = 1
+"""Version of the label file format."""
+ORACLE_REVISION = 1
+"""Bump when the search changes what it finds, so cached labels are remade."""
+BANK_HORIZON = 200
+"""Steps a bank candidate may take (10 s)."""
+BANK_CHUNK = 48
+"""Scenarios whose bank candidates share one batch."""
+
+Progress = Callable[[str], None]
+
+
+@dataclass
+class Label:
+    """One scenario's label."""
+
+    episode: int
+    scenario: dict[str, Any]
+    avoidable: bool
+    method: str | None = None
+    """"bank" or "cem" for an avoidable scenario."""
+    actions: NDArray[np.float32] | None = None
+    """(steps, 2) the actions that succeed."""
+    final_obs_sha256: str | None = None
+    """Digest of the observation the successful step reached (float32 bytes)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form; actions as float32 values, which JSON round-trips exactly."""
+        d: dict[str, Any] = {"episode": self.episode, "avoidable": self.avoidable, "scenario": self.scenario}
+        if self.avoidable:
+            assert self.actions is not None
+            d |= {"method": self.method, "steps": len(self.actions), "final_obs_sha256": self.final_obs_sha256,
+                  "actions": [[float(a), float(b)] for a, b in self.actions]}
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Label:
+        """A label from ``to_dict`` output."""
+        actions = np.asarray(d["actions"], dtype=np.float32).reshape(-1, 2) if d["avoidable"] else None
+        return cls(d["episode"], d["scenario"], d["avoidable"], d.get("method"), actions, d.get("final_obs_sha256"))
+
+
+@dataclass
+class Labels:
+    """The labels of one set of test scenarios and what made them."""
+
+    seed: int
+    config_digest: str
+    budget: dict[str, Any]
+    labels: list[Label]
+    timing: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def avoidable(self) -> NDArray[np.bool_]:
+        """(episodes,) the avoidable scenarios."""
+        return np.array([label.avoidable for label in self.labels], dtype=bool)
+
+    def summary(self) -> dict[str, Any]:
+        """Counts: episodes, avoidable (and by method), not found, the avoidable share."""
+        methods = [label.method for label in self.labels if label.avoidable]
+        n = len(self.labels)
+        return {
+            "episodes": n,
+            "avoidable": int(self.avoidable.sum()),
+            "not_found": int(n - self.avoidable.sum()),
+            "avoidable_fraction": float(self.avoidable.mean()) if n else 0.0,
+            "by_method": {m: methods.count(m) for m in ("bank", "cem")},
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """The label file's content."""
+        return {
+            "format": FORMAT,
+            "seed": self.seed,
+            "episodes": len(self.labels),
+            "config_digest": self.config_digest,
+            "budget": self.budget,
+            "summary": self.summary(),
+            "timing_s": self.timing,
+            "labels": [label.to_dict() for label in self.labels],
+        }
+
+    def save(self, path: Path) -> None:
+        """Writes the file atomically (a reader never sees half a file)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(self.to_dict()) + "\n")
+        os.replace(tmp, path)
+
+
+def load_labels(path: Path) -> Labels:
+    """Labels from a file written by :meth:`Labels.save`; a wrong file is a ValueError naming it."""
+    try:
+        d = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: not a readable oracle label file ({e})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise ValueError(f"{path}: not an oracle label file of format {FORMAT}")
+    return Labels(d["seed"], d["config_digest"], d["budget"], [Label.from_dict(x) for x in d["labels"]],
+                  d.get("timing_s", {}))
+
+
+def budget(cem_settings: cem.CemSettings) -> dict[str, Any]:
+    """What the search may spend: a scenario not solved within it is ``not found``."""
+    return {
+        "revision": ORACLE_REVISION,
+        "bank": {
+            "candidates_per_scenario": len(manoeuvres.START_TIMES) * len(manoeuvres.CROSS_TRACK_GAINS)
+            * len(manoeuvres.PEDAL_PROFILES) * 2,
+            "start_times_s": list(manoeuvres.START_TIMES),
+            "cross_track_gains": list(manoeuvres.CROSS_TRACK_GAINS),
+            "pedal_profiles": [list(p) for p in manoeuvres.PEDAL_PROFILES],
+            "horizon_steps": BANK_HORIZON,
+        },
+        "cem": cem_settings.to_dict(),
+    }
+
+
+def config_digest(config: dict[str, Any]) -> str:
+    """A digest of a full simulator config."""
+    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def cache_path(config: dict[str, Any], seed: int, episodes: int, cem_settings: cem.CemSettings) -> Path:
+    """Where the labels of (config, seed, episodes, budget) are cached."""
+    key = hashlib.sha256(json.dumps([config, budget(cem_settings)], sort_keys=True).encode()).hexdigest()[:16]
+    return cache_dir() / f"oracle-{key}-seed{seed}-n{episodes}.json"
+
+
+def full_config(overrides: dict[str, Any] | None) -> dict[str, Any]:
+    """The simulator's full config with ``overrides`` merged in."""
+    return BatchSim(1, seed=0, config=overrides, threads=1).config()
+
+
+def find_labels(
+    seed: int, episodes: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None
+) -> Labels | None:
+    """The cached labels of ``qcsac.evaluate``'s scenarios (seed, episodes, config), or None."""
+    path = cache_path(full_config(overrides), seed, episodes, cem_settings or cem.CemSettings())
+    return load_labels(path) if path.is_file() else None
+
+
+def _obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
+    s = config["scenario"]
+    far = [max((o["distance"] for o in sc["obstacles"]), default=-np.inf) for sc in scenarios]
+    return float(s["kick_plate_x"]) + np.array(far) + float(s["obstacle_length"])
+
+
+def _digest(obs: NDArray[np.float32]) -> str:
+    return hashlib.sha256(np.ascontiguousarray(obs, dtype=np.float32).tobytes()).hexdigest()
+
+
+def _run_bank(scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None,
+              say: Progress) -> tuple[list[Label | None], list[NDArray[np.float32]]]:
+    """Bank candidates for every scenario, wave by wave; the first success in bank order wins.
+
+    Returns the labels found and, for the rest, the actions of the candidate that came
+    closest (where the cross-entropy search starts).
+    """
+    lanes = int(config["road"]["lanes"])
+    found: list[Label | None] = [None] * len(scenarios)
+    best: list[tuple[float, NDArray[np.float32]]] = [(-np.inf, np.zeros((0, 2), np.float32))] * len(scenarios)
+    t0 = time.perf_counter()
+    for wave, starts in enumerate(manoeuvres.WAVES):
+        todo = [i for i, f in enumerate(found) if f is None]
+        for first in range(0, len(todo), BANK_CHUNK):
+            chunk = todo[first : first + BANK_CHUNK]
+            plans = [manoeuvres.bank(scenarios[i], lanes, starts) for i in chunk]
+            pins = [scenarios[i] for i, plan in zip(chunk, plans) for _ in plan]
+            flat = [m for plan in plans for m in plan]
+            ego = np.array([scenarios[i]["ego_lane"] for i, plan in zip(chunk, plans) for _ in plan])
+            r = roll_out(pins, manoeuvres.controller(flat, ego, config), BANK_HORIZON, config, threads)
+            score = progress_score(r, _obstacle_end(pins, config))
+            offset = 0
+            for i, plan in zip(chunk, plans):
+                rows = np.arange(offset, offset + len(plan))
+                offset += len(plan)
+                wins = rows[r.success[rows]]
+                if wins.size:
+                    j = int(wins[0])
+                    found[i] = Label(i, scenarios[i], True, "bank", r.actions[: r.steps[j], j].copy(),
+                                     _digest(r.final_obs[j]))
+                else:
+                    j = int(rows[np.argmax(score[rows])])
+                    if score[j] > best[i][0]:
+                        best[i] = (float(score[j]), r.actions[: r.steps[j], j].copy())
+            say(f"bank wave {wave + 1}/{len(manoeuvres.WAVES)}: {min(first + BANK_CHUNK, len(todo))}/{len(todo)} "
+                f"scenarios, {sum(f is not None for f in found)} avoidable so far, {time.perf_counter() - t0:.0f} s")
+    return found, [actions for _, actions in best]
+
+
+def label_scenarios(
+    scenarios: list[dict[str, Any]],
+    overrides: dict[str, Any] | None = None,
+    seed: int = 0,
+    cem_settings: cem.CemSettings | None = None,
+    threads: int | None = None,
+    say: Progress | None = None,
+) -> Labels:
+    """Labels ``scenarios`` (test episodes 0 … n − 1): the bank, then CEM for what it missed."""
+    say = say or (lambda _: None)
+    settings = cem_settings or cem.CemSettings()
+    config = full_config(overrides)
+    t0 = time.perf_counter()
+    found, starts = _run_bank(scenarios, config, threads, say)
+    t_bank = time.perf_counter() - t0
+    hard = [i for i, f in enumerate(found) if f is None]
+    if hard:
+        say(f"cem: {len(hard)} scenarios the bank missed")
+        means = [cem.initial_mean(starts[i], settings, config) for i in hard]
+        results = cem.search(
+            [scenarios[i] for i in hard], means, _obstacle_end([scenarios[i] for i in hard], config), config,
+            settings, threads,
+            progress=lambda it, left: say(f"cem: iteration {it}/{settings.iterations}, {left} still open, "
+                                          f"{time.perf_counter() - t0:.0f} s"),
+        )
+        for i, res in zip(hard, results):
+            if res.actions is not None:
+                found[i] = Label(i, scenarios[i], True, "cem", res.actions, None)
+    labels = [f or Label(i, scenarios[i], False) for i, f in enumerate(found)]
+    _fill_digests(labels, overrides, threads)
+    total = time.perf_counter() - t0
+    return Labels(seed, config_digest(config), budget(settings), labels,
+                  {"bank": round(t_bank, 1), "cem": round(total - t_bank, 1), "total": round(total, 1)})
+
+
+def replay(labels: Sequence[Label], overrides: dict[str, Any] | None = None,
+           threads: int | None = None) -> tuple[NDArray[np.int8], NDArray[np.int32], NDArray[np.float32]]:
+    """Plays each label's actions open-loop on a fresh env of its scenario.
+
+    Returns each replay's first outcome, its step and the observation it reached.
+    """
+    n = len(labels)
+    sim = BatchSim(max(n, 1), seed=0, config=overrides, threads=threads)
+    sim.reset(scenarios=[label.scenario for label in labels] or None)
+    length = max((len(label.actions) for label in labels if label.actions is not None), default=0)
+    plan = np.zeros((length, max(n, 1), 2), dtype=np.float32)
+    for i, label in enumerate(labels):
+        assert label.actions is not None
+        plan[: len(label.actions), i] = label.actions
+    outcome = np.zeros(max(n, 1), dtype=np.int8)
+    steps = np.zeros(max(n, 1), dtype=np.int32)
+    final = np.zeros((max(n, 1), sim.observation_size), dtype=np.float32)
+    for t in range(length):
+        _, _, _, _, info = sim.step(plan[t])
+        ended = (info["outcome"] != 0) & (outcome == 0)
+        outcome[ended], steps[ended], final[ended] = info["outcome"][ended], t + 1, info["final_obs"][ended]
+    return outcome[:n], steps[:n], final[:n]
+
+
+def _fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None) -> None:
+    """Replays every avoidable label: it must succeed on its last action; records the final digest."""
+    avoidable = [label for label in labels if label.avoidable]
+    outcome, steps, final = replay(avoidable, overrides, threads)
+    for label, o, k, obs in zip(avoidable, outcome, steps, final):
+        assert label.actions is not None
+        if o != Outcome.SUCCESS or k != len(label.actions):
+            raise RuntimeError(f"episode {label.episode}: its actions replay to {Outcome(int(o)).label} at step {k}")
+        digest = _digest(obs)
+        if label.final_obs_sha256 not in (None, digest):
+            raise RuntimeError(f"episode {label.episode}: the replay differs from the search's rollout")
+        label.final_obs_sha256 = digest
+
+
+def label_test_scenarios(
+    episodes: int, seed: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None,
+    threads: int | None = None, say: Progress | None = None, use_cache: bool = True,
+) -> tuple[Labels, Path]:
+    """The labels of ``qcsac.evaluate --episodes N --seed S``'s scenarios, from the cache or computed and cached."""
+    settings = cem_settings or cem.CemSettings()
+    path = cache_path(full_config(overrides), seed, episodes, settings)
+    if use_cache and path.is_file():
+        return load_labels(path), path
+    labels = label_scenarios(test_scenarios(episodes, seed, overrides), overrides, seed, settings, threads, say)
+    labels.save(path)
+    return labels, path
+
+
+def stderr_progress(message: str) -> None:
+    """Progress lines on stderr."""
+    print(message, file=sys.stderr, flush=True)

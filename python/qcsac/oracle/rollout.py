@@ -1,0 +1,93 @@
+"""Candidates played in one Rust batch: every env reset to its pinned scenario, each
+driven by its own row of a vectorised controller, until all have ended once.
+
+The initial state of an episode follows from its scenario alone, so an env reset to
+a pinned copy of a test scenario is an exact copy of the test episode: actions that
+succeed here succeed there, bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from qcsac.sim import BatchSim, Outcome
+
+Controller = Callable[[NDArray[np.float32], int], NDArray[np.float32]]
+"""(observations (N, 98), step index) -> actions (N, 2) float32."""
+
+CROSS_TRACK = 4
+"""Observation index of the cross-track error d from the starting lane [m, left +]."""
+
+
+@dataclass
+class Rollouts:
+    """How each candidate's first episode went."""
+
+    outcome: NDArray[np.int8]
+    """(N,) outcome code; 0 where the horizon came first."""
+    steps: NDArray[np.int32]
+    """(N,) steps played until the outcome (the horizon where none)."""
+    actions: NDArray[np.float32]
+    """(horizon, N, 2) the actions played; rows past ``steps`` are unused."""
+    x_end: NDArray[np.float64]
+    """(N,) centre-of-gravity x where the episode ended [m]."""
+    d_end: NDArray[np.float64]
+    """(N,) cross-track error d where it ended [m]."""
+    final_obs: NDArray[np.float32]
+    """(N, obs_size) the observation the ending step reached (zeros where none ended)."""
+
+    @property
+    def success(self) -> NDArray[np.bool_]:
+        """(N,) the candidates that succeeded."""
+        return self.outcome == Outcome.SUCCESS
+
+
+def roll_out(
+    pins: Sequence[dict[str, Any]],
+    controller: Controller,
+    horizon: int,
+    config: dict[str, Any] | None = None,
+    threads: int | None = None,
+) -> Rollouts:
+    """Plays one episode per pin (env i reset to ``pins[i]``) for at most ``horizon`` steps."""
+    n = len(pins)
+    sim = BatchSim(n, seed=0, config=config, threads=threads)
+    obs = sim.reset(scenarios=list(pins))
+    outcome = np.zeros(n, dtype=np.int8)
+    steps = np.full(n, horizon, dtype=np.int32)
+    actions = np.zeros((horizon, n, 2), dtype=np.float32)
+    state = sim.vehicle_state()
+    x_end, d_end = np.array(state["x"]), obs[:, CROSS_TRACK].astype(np.float64)
+    final_obs = np.zeros_like(obs)
+    for t in range(horizon):
+        act = np.ascontiguousarray(controller(obs, t), dtype=np.float32)
+        actions[t] = act
+        obs, _, _, _, info = sim.step(act)
+        ended = (info["outcome"] != 0) & (outcome == 0)
+        running = outcome == 0
+        last = sim.vehicle_state(last_step=True)
+        x_end[running] = last["x"][running]
+        d_end[running] = info["final_obs"][running, CROSS_TRACK]
+        outcome[ended] = info["outcome"][ended]
+        final_obs[ended] = info["final_obs"][ended]
+        steps[ended] = t + 1
+        if not (outcome == 0).any():
+            break
+    return Rollouts(outcome, steps, actions, x_end, d_end, final_obs)
+
+
+def progress_score(r: Rollouts, obstacle_end: NDArray[np.float64]) -> NDArray[np.float64]:
+    """How close each failed candidate came, for ranking (higher is better; success is +inf).
+
+    Short of the last obstacle's far face: how far it got and how far it moved out of
+    its lane; past it: a bonus and the steps it then survived.
+    """
+    passed = r.x_end > obstacle_end
+    score = np.minimum(r.x_end - obstacle_end, 0.0) + 2.0 * np.minimum(np.abs(r.d_end), 3.5)
+    score = score + np.where(passed, 50.0 + 0.1 * r.steps, 0.0)
+    return np.where(r.success, np.inf, score)

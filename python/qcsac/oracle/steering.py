@@ -1,0 +1,65 @@
+"""The oracle's steering laws, vectorised over candidates.
+
+The action commands the steering-wheel rate; the oracle thinks in road-wheel angles
+and tracks a target with a proportional rate, saturated at the actuator's ±1. The
+feedback law is the textbook counter-steer (front wheels along the velocity, yaw rate
+damped) plus a lane target: δ* = k_β·β − k_r·r − k_ψ·ψ − k_y·(d − d*).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+SIDE_SLIP, CROSS_TRACK, HEADING, YAW_RATE, STEER_WHEEL = 0, 4, 5, 6, 7
+"""Observation indices the laws read."""
+
+TRACKING_GAIN = 20.0
+"""Steering-wheel rate per radian of steering-wheel angle error [1/s]."""
+
+
+@dataclass(frozen=True)
+class Steering:
+    """The actuator's numbers, from the simulator's config."""
+
+    ratio: float
+    max_wheel_angle: float
+    max_rate: float
+
+    @classmethod
+    def of(cls, config: dict[str, Any]) -> Steering:
+        """The steering of a full simulator config."""
+        s = config["vehicle"]["steering"]
+        return cls(float(s["ratio"]), float(s["max_wheel_angle"]), float(s["max_rate"]))
+
+    def rate_toward(self, road_wheel: NDArray[np.float64], obs: NDArray[np.float32]) -> NDArray[np.float64]:
+        """The rate action [−1, 1] that turns the steering wheel toward a road-wheel angle target."""
+        target = np.clip(road_wheel * self.ratio, -self.max_wheel_angle, self.max_wheel_angle)
+        rate = TRACKING_GAIN * (target - obs[:, STEER_WHEEL]) / self.max_rate
+        return np.clip(rate, -1.0, 1.0)
+
+
+def sliding(obs: NDArray[np.float32]) -> NDArray[np.bool_]:
+    """Rows whose side slip or yaw rate is beyond a caught car's."""
+    return (np.abs(obs[:, SIDE_SLIP]) > np.radians(2.0)) | (np.abs(obs[:, YAW_RATE]) > 0.15)
+
+
+def counter_steer(
+    obs: NDArray[np.float32],
+    lane_offset: NDArray[np.float64],
+    cross_track_gain: NDArray[np.float64] | float,
+    side_slip_gain: float = 1.0,
+    yaw_rate_gain: float = 0.12,
+    heading_gain: float = 0.5,
+) -> NDArray[np.float64]:
+    """The road-wheel angle target [rad] that catches the slide and heads for ``lane_offset`` [m]."""
+    o = obs.astype(np.float64)
+    return (
+        side_slip_gain * o[:, SIDE_SLIP]
+        - yaw_rate_gain * o[:, YAW_RATE]
+        - heading_gain * o[:, HEADING]
+        - cross_track_gain * (o[:, CROSS_TRACK] - lane_offset)
+    )
