@@ -18,7 +18,8 @@ RUST_SOURCES := Cargo.toml Cargo.lock $(shell find crates -name '*.rs' -o -name 
 
 install: $(INSTALLED)
 
-# The venv is reused when present; torch is a plain PyPI install (CUDA build, runs on CPU).
+# The venv is reused when present; torch (the train extra) is a plain PyPI install first
+# (CUDA build, runs on CPU), then the dev extra brings every other extra and the test tools.
 $(INSTALLED): pyproject.toml $(RUST_SOURCES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --upgrade pip 'maturin>=1.7,<2'

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from qcsac import bench, rollout
+from qcsac.sim import Outcome
 
 
 def test_rollout_table(tmp_path: Path, capsys: object) -> None:
@@ -16,7 +17,7 @@ def test_rollout_table(tmp_path: Path, capsys: object) -> None:
     for table in tables.values():
         assert table["episodes"] == 8
         assert sum(table["outcomes"].values()) == 8
-        assert set(table["outcomes"]) == {"success", "collision", "offroad", "spin", "timeout"}
+        assert set(table["outcomes"]) == {o.label for o in Outcome if o is not Outcome.RUNNING}
 
 
 def test_bench_json(tmp_path: Path) -> None:

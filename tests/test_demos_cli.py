@@ -1,4 +1,4 @@
-"""``python -m qcsac.demos`` writes the dataset and SPEC §9's summary; the built-in set is
+"""``python -m qcsac.demos`` writes the dataset and its summary; the built-in set is
 made once and then reused from the cache."""
 
 from __future__ import annotations

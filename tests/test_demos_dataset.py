@@ -43,7 +43,7 @@ def test_layout_of_a_dataset(dataset: DemoDataset) -> None:
         "episodes": 3,
         "steps": 12,
         "success_rate": pytest.approx(1 / 3),
-        "outcomes": {"success": 1, "collision": 0, "offroad": 0, "spin": 1, "timeout": 1},
+        "outcomes": {"success": 1, "collision": 0, "offroad": 0, "spin": 1, "timeout": 1, "stalled": 0},
     }
     np.testing.assert_array_equal(dataset.next_observations[:4], dataset.observations[1:5])
     assert dataset.episode_returns[1] == pytest.approx(float(dataset.rewards[5:8].sum()))

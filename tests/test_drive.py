@@ -138,3 +138,36 @@ def test_rate_action_follows_the_wanted_angle() -> None:
     small = 0.1 * STEERING["max_rate"] * DT
     assert rate_action(0.2, small, 0.0, STEERING, DT) == pytest.approx([0.2, 0.1])
     assert rate_action(2.0, 100.0, 0.0, STEERING, DT) == [1.0, 1.0]
+
+
+def test_no_display_is_one_line_and_status_2(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from qcsac import drive
+
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    assert drive.cli(["--record", str(tmp_path / "mine.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no display" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_display_problem() -> None:
+    from qcsac.drive import display_problem
+
+    assert display_problem({}, "linux") is not None
+    assert display_problem({"DISPLAY": ":0"}, "linux") is None
+    assert display_problem({"SDL_VIDEODRIVER": "dummy"}, "linux") is None
+    assert display_problem({}, "darwin") is None
+
+
+def test_corrupt_record_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from qcsac import drive
+
+    record = tmp_path / "mine.npz"
+    record.write_bytes(b"not a zip")
+    assert drive.cli(["--record", str(record)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "corrupt" in err

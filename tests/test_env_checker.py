@@ -1,4 +1,5 @@
-"""gymnasium's own checker passes on the registered env, with every warning an error."""
+"""gymnasium's own checker passes on the registered env, with every warning an error but one:
+the checker's note that five observation entries are unbounded, which they are."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from conftest import ENV_ID
 def test_check_env_without_warnings(render_mode: str | None) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=r".*observation space (minimum|maximum) value is -?infinity")
         env = gym.make(ENV_ID, render_mode=render_mode)
         check_env(env.unwrapped)
         env.close()

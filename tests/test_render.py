@@ -1,4 +1,5 @@
-"""Rendered frames: the right shape, and the car drawn where the simulator says it is."""
+"""Rendered frames: the right shape, the car drawn where the simulator says it is, and a HUD that
+reports the state, the action and the outcome."""
 
 from __future__ import annotations
 
@@ -10,9 +11,24 @@ import pytest
 from PIL import Image
 
 from conftest import ENV_ID
-from qcsac.drawing import CAR, HEADING, OBSTACLE, View
+from qcsac.drawing import (
+    BRAKE,
+    CAR,
+    FAILURE_BANNER,
+    HEADING,
+    OBSTACLE,
+    STEER,
+    SUCCESS_BANNER,
+    THROTTLE,
+    TIMEOUT_BANNER,
+    Hud,
+    View,
+    banner_colour,
+    draw_scene,
+)
 from qcsac.policies import zero_policy
 from qcsac.render import record_episode
+from qcsac.sim import BatchSim, Outcome
 
 
 def pixels_of(frame: np.ndarray, *colours: tuple[int, int, int]) -> np.ndarray:
@@ -44,6 +60,7 @@ def test_frame_shape_and_car_position(ego_lane: int) -> None:
             *reversed(View().size(config["road"]["lane_width"] * config["road"]["lanes"] / 2)),
             3,
         )
+        assert frame.shape[0] == View().road_size(5.25)[1] + View().hud_height
         car = pixels_of(frame, CAR, HEADING)  # the heading line is drawn over the body
         assert len(car) > 200, "the car is visible"
         np.testing.assert_allclose(car.mean(axis=0), car_centre_pixels(env), atol=1.5)
@@ -108,3 +125,101 @@ def test_record_episode_writes_an_mp4(tmp_path: Path) -> None:
 def test_record_episode_rejects_other_formats(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
         record_episode(zero_policy, tmp_path / "zero.avi")
+
+
+def count(frame: np.ndarray, colour: tuple[int, int, int]) -> int:
+    return int((frame == np.array(colour, dtype=np.uint8)).all(axis=-1).sum())
+
+
+def scene_and_vehicle(steps: int = 0) -> tuple[dict[str, object], dict[str, object]]:
+    """The scene and car after ``steps`` zero-input steps of a gentle kick (still sliding, no ending)."""
+    sim = BatchSim(1, seed=0, threads=1)
+    sim.reset(scenarios=[{"kick_impulse": 900.0, "obstacles": []}])
+    for _ in range(steps):
+        sim.step(np.zeros((1, 2), dtype=np.float32))
+    return sim.scene(0), sim.vehicle(0)
+
+
+def test_default_frame_is_large_enough_for_a_slide() -> None:
+    width, height = View().size(5.25)
+    assert width >= 1200 and height >= 280
+    assert View(hud=False).size(5.25) == View().road_size(5.25)
+
+
+def test_hud_reports_state_and_step() -> None:
+    _, vehicle = scene_and_vehicle(steps=24)
+    assert vehicle["time"] == pytest.approx(1.2) and vehicle["side_slip"] != 0.0
+    hud = Hud.from_vehicle(vehicle, step=24, action=[0.5, -0.25])
+    text = dict(hud.readouts())
+    assert text["step"] == "24"
+    assert text["t"] == "1.20 s"
+    assert text["speed"] == f"{3.6 * float(vehicle['speed']):.1f} km/h"  # type: ignore[arg-type]
+    beta = np.degrees(float(vehicle["side_slip"]))  # type: ignore[arg-type]
+    assert text["β"].endswith("°") and float(text["β"][1:-1]) == pytest.approx(abs(beta), abs=0.05)
+    assert text["β"][0] == ("+" if beta > 0 else "−")
+    assert text["yaw rate"].endswith("°/s")
+    assert hud.banner() is None
+
+
+@pytest.mark.parametrize(("pedal", "colour", "other"), [(0.5, THROTTLE, BRAKE), (-1.0, BRAKE, THROTTLE)])
+def test_pedal_bar_fills_in_proportion(pedal: float, colour: tuple[int, int, int], other: tuple[int, int, int]) -> None:
+    scene, vehicle = scene_and_vehicle()
+    full = draw_scene(scene, hud=Hud.from_vehicle(vehicle, step=0, action=[np.sign(pedal), 0.0]))
+    frame = draw_scene(scene, hud=Hud.from_vehicle(vehicle, step=0, action=[pedal, 0.0]))
+    none = draw_scene(scene, hud=Hud.from_vehicle(vehicle, step=0, action=[0.0, 0.0]))
+    assert count(none, colour) == 0 and count(frame, other) == 0
+    assert count(frame, colour) / count(full, colour) == pytest.approx(abs(pedal), abs=0.03)
+
+
+def test_steering_bar_grows_towards_the_turn() -> None:
+    scene, vehicle = scene_and_vehicle()
+    left = draw_scene(scene, hud=Hud.from_vehicle(vehicle, step=0, action=[0.0, 1.0]))
+    right = draw_scene(scene, hud=Hud.from_vehicle(vehicle, step=0, action=[0.0, -1.0]))
+    left_cols = pixels_of(left, STEER)[:, 0]
+    right_cols = pixels_of(right, STEER)[:, 0]
+    assert len(left_cols) > 100 and len(left_cols) == pytest.approx(len(right_cols), rel=0.05)
+    assert left_cols.max() < right_cols.min() + 2, "a left turn (+) fills the bar's left half"
+
+
+@pytest.mark.parametrize("outcome", [o for o in Outcome if o is not Outcome.RUNNING])
+def test_final_frame_carries_the_outcome_banner(outcome: Outcome) -> None:
+    scene, vehicle = scene_and_vehicle()
+    colour = banner_colour(outcome.label)
+    expected = {Outcome.SUCCESS: SUCCESS_BANNER, Outcome.TIMEOUT: TIMEOUT_BANNER}.get(outcome, FAILURE_BANNER)
+    assert colour == expected
+    running = draw_scene(scene, hud=Hud.from_vehicle(vehicle, step=3))
+    ended_hud = Hud.from_vehicle(vehicle, step=3, outcome=outcome.label)
+    ended = draw_scene(scene, hud=ended_hud)
+    band = View().verge * View().pixels_per_metre
+    assert count(running, colour) == 0
+    assert count(ended, colour) > 0.8 * band * ended.shape[1]
+    assert outcome.label.upper() in str(ended_hud.banner())
+
+
+def test_env_frames_carry_the_hud_and_end_with_the_banner() -> None:
+    env = gym.make(ENV_ID, render_mode="rgb_array")
+    env.reset(seed=0, options={"scenario": {"kick_impulse": 1500.0}})
+    ended = False
+    while not ended:
+        _, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0], dtype=np.float32))
+        ended = terminated or truncated
+        frame = env.render()
+        assert isinstance(frame, np.ndarray)
+        if not ended:
+            assert count(frame, BRAKE) > 100 and count(frame, FAILURE_BANNER) == 0
+    assert isinstance(frame, np.ndarray)
+    assert count(frame, banner_colour(info["outcome"])) > 1000
+
+
+def test_fixed_camera_holds_still_while_the_car_moves() -> None:
+    view = View(fixed_x=-15.0)
+    sim = BatchSim(1, seed=0, threads=1)
+    sim.reset(scenarios=[{"kick_impulse": 0.0, "obstacles": []}])
+    before = pixels_of(draw_scene(sim.scene(0), view), CAR, HEADING)[:, 0].mean()
+    for _ in range(20):
+        sim.step(np.zeros((1, 2), dtype=np.float32))
+    scene = sim.scene(0)
+    after = pixels_of(draw_scene(scene, view), CAR, HEADING)[:, 0].mean()
+    assert after - before == pytest.approx(float(scene["position"][0]) * view.pixels_per_metre, abs=2.0)
+    following = pixels_of(draw_scene(scene), CAR, HEADING)[:, 0].mean()
+    assert following == pytest.approx(View().behind * View().pixels_per_metre, abs=8.0)

@@ -1,4 +1,4 @@
-"""The SPEC §9 interface of ``qcsac.sim.BatchSim``: names, shapes, dtypes, semantics."""
+"""The interface (docs/benchmark.md, interfaces) of ``qcsac.sim.BatchSim``: names, shapes, dtypes, semantics."""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
-"""The training and evaluation command lines (SPEC §9) with tiny budgets: every method ×
-ablation runs, a resumed run equals an uninterrupted one, a NaN loss stops the run and
-keeps the last good checkpoint, and the evaluation summary has the documented keys."""
+"""The training and evaluation command lines (README, docs/learners.md) with tiny budgets:
+every method × ablation runs, a resumed run equals an uninterrupted one, a NaN loss stops
+the run and keeps the last good checkpoint, and the evaluation summary has the documented
+keys."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.trainer import Trainer, TrainingDivergedError
 from qcsac.policy import load_policy
+from qcsac.sim import Outcome
 from qcsac.train import main as train_main
 
 TINY = [
@@ -57,11 +59,13 @@ def rows(run: Path) -> list[dict[str, str]]:
 def test_every_method_and_ablation_runs(method: str, flags: list[str], demo_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
     summary = tmp_path / "summary.json"
-    args = ["--method", method, *flags, "--episodes", "3", "--seed", "1", "--demos", str(demo_file), "--out", str(out)]
+    demo_flags = [] if method == "sac" and not flags else ["--demos", str(demo_file)]
+    args = ["--method", method, *flags, "--episodes", "3", "--seed", "1", *demo_flags, "--out", str(out)]
     assert train_main([*args, *TINY, "--json", str(summary)]) == 0
     logged = rows(out)
     assert len(logged) == 3
-    assert all(r["outcome"] in {"success", "collision", "offroad", "spin", "timeout"} for r in logged)
+    ended = {o.label for o in Outcome if o is not Outcome.RUNNING}
+    assert all(r["outcome"] in ended for r in logged)
     config = json.loads((out / "config.json").read_text())
     assert config["settings"]["method"] == method and "git_revision" in config["versions"]
     assert json.loads(summary.read_text())["episodes"] == 3
@@ -142,5 +146,6 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert train_main(["--resume", str(tmp_path / "nowhere")]) == 2
     assert "no checkpoint" in capsys.readouterr().err
     assert evaluate_main([str(tmp_path / "missing.pt")]) == 2
-    with pytest.raises(SystemExit):
-        train_main(["--method", "bc", "--qnfd"])
+    assert train_main(["--method", "bc", "--qnfd", "--out", str(tmp_path / "bc")]) == 2
+    assert "QNfD" in capsys.readouterr().err
+    assert not (tmp_path / "bc").exists()

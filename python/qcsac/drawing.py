@@ -1,21 +1,27 @@
-"""Top-down frames of one env: road, lane lines, kick plate, obstacles, ray fan, car.
+"""Top-down frames of one env: road, lane lines, kick plate, obstacles, ray fan, car, and a HUD.
 
 The geometry comes from ``BatchSim.scene`` in road coordinates; this module only maps
-metres to pixels and paints with pillow. The view follows the car: ``behind`` metres
-behind its centre of gravity to ``ahead`` metres in front, the whole road width plus a
-verge, at ``pixels_per_metre``.
+metres to pixels and paints with pillow. By default the view follows the car (``behind``
+metres behind its centre of gravity to ``ahead`` metres in front); ``View(fixed_x=...)``
+holds the camera still instead, so the car drives through the frame. Below the road a
+HUD panel (``Hud``) shows the step and time, speed, side slip β, yaw rate, the
+steering-wheel angle and the action as two bars (pedal, steering-wheel rate); on an
+episode's final frame a banner says how it ended.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from PIL import Image, ImageDraw
+from PIL import Image, ImageDraw, ImageFont
 
-from qcsac.sim import default_config
+from qcsac.sim import Outcome, default_config
 
 RENDER_FPS = round(1.0 / default_config()["timing"]["control_dt"])
 """Frames per second of a rendered episode: one frame per control step."""
@@ -31,34 +37,60 @@ RAY_ALPHA = 90
 CAR = (40, 110, 235)
 HEADING = (255, 255, 255)
 VELOCITY = (255, 150, 0)
+PANEL = (28, 28, 32)
+TEXT = (235, 235, 235)
+THROTTLE = (60, 200, 90)
+BRAKE = (230, 60, 50)
+STEER = (80, 170, 255)
+SUCCESS_BANNER = (30, 150, 70)
+FAILURE_BANNER = (185, 30, 30)
+TIMEOUT_BANNER = (110, 110, 118)
+
+FrameArray = NDArray[np.uint8]
 
 
 @dataclass(frozen=True)
 class View:
-    """Which part of the road a frame shows and at what scale."""
+    """Which part of the road a frame shows, at what scale, and whether a HUD panel is added."""
 
     behind: float = 15.0
-    """Road shown behind the car's centre of gravity [m]."""
+    """Road shown behind the car's centre of gravity [m] (a following camera)."""
     ahead: float = 85.0
     """Road shown ahead of it [m]; the rays reach 100 m, most hit an edge far sooner."""
     verge: float = 3.0
     """Ground shown beyond each road edge [m], so off-road cars stay in view."""
-    pixels_per_metre: float = 8.0
-    """Scale; frame width is (behind + ahead) times this."""
+    pixels_per_metre: float = 12.0
+    """Scale; the frame is (behind + ahead) times this wide (1,200 px by default)."""
     velocity_horizon: float = 0.5
     """The velocity arrow shows where the car would be after this long [s]."""
+    fixed_x: float | None = None
+    """Road x [m] of the left edge for a fixed camera (the frame spans behind + ahead from
+    there); None follows the car. The car starts at x = 0 and the kick plate lies just ahead."""
+    hud: bool = True
+    """Add the HUD panel below the road (``hud_height`` pixels)."""
 
-    def size(self, road_half_width: float) -> tuple[int, int]:
-        """Frame (width, height) in pixels for a road of this half width."""
+    @property
+    def hud_height(self) -> int:
+        """Height of the HUD panel [px]; 0 without one."""
+        return round(7.5 * self.pixels_per_metre) if self.hud else 0
+
+    def road_size(self, road_half_width: float) -> tuple[int, int]:
+        """(width, height) of the road part of a frame [px]."""
         width = round((self.behind + self.ahead) * self.pixels_per_metre)
         height = round(2.0 * (road_half_width + self.verge) * self.pixels_per_metre)
         return width, height
 
-    def origin(self, scene: dict[str, Any]) -> tuple[float, float]:
-        """Road coordinates [m] of the frame's top-left corner."""
-        return float(scene["position"][0]) - self.behind, float(scene["road_half_width"]) + self.verge
+    def size(self, road_half_width: float) -> tuple[int, int]:
+        """Frame (width, height) in pixels for a road of this half width, HUD included."""
+        width, height = self.road_size(road_half_width)
+        return width, height + self.hud_height
 
-    def to_pixels(self, scene: dict[str, Any], points: NDArray[np.float64]) -> NDArray[np.float64]:
+    def origin(self, scene: Mapping[str, Any]) -> tuple[float, float]:
+        """Road coordinates [m] of the frame's top-left corner."""
+        left = float(scene["position"][0]) - self.behind if self.fixed_x is None else self.fixed_x
+        return left, float(scene["road_half_width"]) + self.verge
+
+    def to_pixels(self, scene: Mapping[str, Any], points: NDArray[np.float64]) -> NDArray[np.float64]:
         """(…, 2) road coordinates [m] as (…, 2) pixel coordinates (column, row)."""
         x0, y0 = self.origin(scene)
         cols = (points[..., 0] - x0) * self.pixels_per_metre
@@ -66,10 +98,92 @@ class View:
         return np.stack([cols, rows], axis=-1)
 
 
-def draw_scene(scene: dict[str, Any], view: View | None = None) -> NDArray[np.uint8]:
-    """An (H, W, 3) uint8 frame of ``scene`` (a ``BatchSim.scene`` dict)."""
+@dataclass(frozen=True)
+class Hud:
+    """What the HUD panel shows for one frame: the car's state, the action that led there, the outcome."""
+
+    step: int
+    """Control steps taken in this episode."""
+    time: float
+    """Episode time [s]."""
+    speed: float
+    """Speed over ground [m/s]."""
+    side_slip: float
+    """Side slip β [rad], left +."""
+    yaw_rate: float
+    """Yaw rate [rad/s], left +."""
+    steer_wheel_angle: float
+    """Steering-wheel angle [rad], left +."""
+    pedal: float = 0.0
+    """The last action's pedal: > 0 throttle, < 0 brake, in [-1, 1]."""
+    steer_rate: float = 0.0
+    """The last action's steering-wheel rate, in [-1, 1] (left +)."""
+    outcome: str = Outcome.RUNNING.label
+    """How the episode stands (a ``qcsac.sim.Outcome`` label); anything but running draws the banner."""
+    title: str = ""
+    """A caption at the panel's left (policy, episode, seed)."""
+
+    @classmethod
+    def from_vehicle(
+        cls,
+        vehicle: Mapping[str, Any],
+        *,
+        step: int,
+        action: Sequence[float] | NDArray[np.floating[Any]] = (0.0, 0.0),
+        outcome: str = Outcome.RUNNING.label,
+        title: str = "",
+    ) -> Hud:
+        """The HUD of a ``BatchSim.vehicle`` dict after ``step`` steps, the last with ``action``."""
+        pedal, steer_rate = (float(a) for a in np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
+        return cls(
+            step=step,
+            time=float(vehicle["time"]),
+            speed=float(vehicle["speed"]),
+            side_slip=float(vehicle["side_slip"]),
+            yaw_rate=float(vehicle["yaw_rate"]),
+            steer_wheel_angle=float(vehicle["steer_wheel_angle"]),
+            pedal=pedal,
+            steer_rate=steer_rate,
+            outcome=outcome,
+            title=title,
+        )
+
+    def readouts(self) -> list[tuple[str, str]]:
+        """(label, value) pairs in the order the panel shows them."""
+        return [
+            ("step", f"{self.step}"),
+            ("t", f"{self.time:.2f} s"),
+            ("speed", f"{3.6 * self.speed:.1f} km/h"),
+            ("β", f"{_signed(math.degrees(self.side_slip))}°"),
+            ("yaw rate", f"{_signed(math.degrees(self.yaw_rate))}°/s"),
+            ("wheel", f"{_signed(math.degrees(self.steer_wheel_angle), 0)}°"),
+        ]
+
+    def banner(self) -> str | None:
+        """The final frame's banner text (``"COLLISION at 3.45 s"``), None while running."""
+        if self.outcome == Outcome.RUNNING.label:
+            return None
+        return f"{self.outcome.upper()} at {self.time:.2f} s, step {self.step}"
+
+
+def banner_colour(outcome: str) -> tuple[int, int, int]:
+    """Green for success, grey for a timeout (a truncation), red for every failure."""
+    if outcome == Outcome.SUCCESS.label:
+        return SUCCESS_BANNER
+    if outcome == Outcome.TIMEOUT.label:
+        return TIMEOUT_BANNER
+    return FAILURE_BANNER
+
+
+def draw_scene(scene: Mapping[str, Any], view: View | None = None, hud: Hud | None = None) -> FrameArray:
+    """An (H, W, 3) uint8 frame of ``scene`` (a ``BatchSim.scene`` dict).
+
+    With ``view.hud`` the panel below the road shows ``hud`` (or, without one, the time
+    alone); a ``hud`` whose outcome is not running also draws the outcome banner.
+    """
     view = view or View()
     half = float(scene["road_half_width"])
+    width, road_height = view.road_size(half)
     image = Image.new("RGB", view.size(half), GRASS)
     draw = ImageDraw.Draw(image)
     x0, _ = view.origin(scene)
@@ -93,20 +207,106 @@ def draw_scene(scene: dict[str, Any], view: View | None = None) -> NDArray[np.ui
         ray_draw.line([origin, end], fill=(*RAY, RAY_ALPHA), width=1)
     image = Image.alpha_composite(image.convert("RGBA"), rays).convert("RGB")
     draw = ImageDraw.Draw(image)
+    line_width = max(2, round(view.pixels_per_metre / 4))
     draw.polygon(pixels(scene["car"]), fill=CAR)
     car = np.asarray(scene["car"])
     front_centre = 0.5 * (car[0] + car[1])
     body_centre = car.mean(axis=0)
-    draw.line(pixels([body_centre, front_centre]), fill=HEADING, width=2)
+    draw.line(pixels([body_centre, front_centre]), fill=HEADING, width=line_width)
     position = np.asarray(scene["position"])
     tip = position + view.velocity_horizon * np.asarray(scene["velocity"])
-    draw.line(pixels([position, tip]), fill=VELOCITY, width=2)
-    draw.text((4, 2), f"t = {float(scene['time']):5.2f} s", fill=LINE)
+    draw.line(pixels([position, tip]), fill=VELOCITY, width=line_width)
+    if view.hud:
+        # Everything outside the road rectangle (an off-road car) is clipped by the panel.
+        draw.rectangle([0, road_height, width, image.height], fill=PANEL)
+        _draw_panel(draw, view, road_height, hud, float(scene["time"]))
+    if hud is not None and hud.banner() is not None:
+        _draw_banner(draw, view, hud)
     return np.asarray(image, dtype=np.uint8)
 
 
+@functools.lru_cache(maxsize=8)
+def _font(size: int) -> tuple[ImageFont.FreeTypeFont | ImageFont.ImageFont, bool]:
+    """DejaVu Sans where installed (it has β and −), else pillow's own font; and whether it has them."""
+    try:
+        return ImageFont.truetype("DejaVuSans.ttf", size), True
+    except OSError:
+        return ImageFont.load_default(size=size), False
+
+
+def _text(draw: ImageDraw.ImageDraw, xy: tuple[float, float], text: str, size: int, fill: tuple[int, int, int]) -> None:
+    font, full = _font(size)
+    if not full:
+        text = text.replace("β", "beta").replace("−", "-")
+    draw.text(xy, text, font=font, fill=fill)
+
+
+def _draw_panel(draw: ImageDraw.ImageDraw, view: View, top: int, hud: Hud | None, time: float) -> None:
+    """The readouts on the panel's first row, the two action bars on its second."""
+    unit = view.pixels_per_metre
+    size = max(10, round(1.6 * unit))
+    pad = round(0.8 * unit)
+    width = round((view.behind + view.ahead) * unit)
+    if hud is None:
+        _text(draw, (pad, top + pad), f"t {time:.2f} s", size, TEXT)
+        return
+    column = (width - 2 * pad) / 6
+    for k, (label, value) in enumerate(hud.readouts()):
+        x = pad + k * column
+        _text(draw, (x, top + 0.5 * pad), label, round(0.75 * size), (170, 170, 176))
+        _text(draw, (x, top + 0.5 * pad + 0.9 * size), value, size, TEXT)
+    bar_top = top + round(4.3 * unit)
+    bar_height = round(1.4 * unit)
+    bar_width = round(0.3 * width)
+    label_size = round(0.75 * size)
+    pedal_left = pad + round(0.08 * width)
+    _text(draw, (pad, bar_top), "pedal", label_size, TEXT)
+    _bar(draw, (pedal_left, bar_top, bar_width, bar_height), hud.pedal, THROTTLE if hud.pedal > 0 else BRAKE)
+    _text(draw, (pedal_left, bar_top + bar_height + 2), "brake", label_size, (170, 170, 176))
+    _text(draw, (pedal_left + bar_width - 5 * label_size, bar_top + bar_height + 2), "throttle", label_size, TEXT)
+    steer_label = pedal_left + bar_width + 2 * pad
+    steer_left = steer_label + round(0.11 * width)
+    _text(draw, (steer_label, bar_top), "steer rate", label_size, TEXT)
+    # Left is +: the bar grows towards the side the wheel turns to.
+    _bar(draw, (steer_left, bar_top, bar_width, bar_height), -hud.steer_rate, STEER)
+    _text(draw, (steer_left, bar_top + bar_height + 2), "left", label_size, (170, 170, 176))
+    _text(draw, (steer_left + bar_width - 3 * label_size, bar_top + bar_height + 2), "right", label_size, TEXT)
+    if hud.title:
+        _text(draw, (steer_left + bar_width + 2 * pad, bar_top), hud.title, label_size, TEXT)
+
+
+def _bar(draw: ImageDraw.ImageDraw, box: tuple[int, int, int, int], value: float, colour: tuple[int, int, int]) -> None:
+    """A bar centred on 0 spanning [-1, 1], filled from the centre to ``value``."""
+    left, top, width, height = box
+    centre = left + width / 2
+    end = centre + float(np.clip(value, -1.0, 1.0)) * width / 2
+    if abs(end - centre) >= 1.0:
+        draw.rectangle([min(centre, end), top + 1, max(centre, end), top + height - 1], fill=colour)
+    draw.rectangle([left, top, left + width, top + height], outline=LINE, width=1)
+    draw.line([(centre, top - 2), (centre, top + height + 2)], fill=LINE, width=1)
+
+
+def _draw_banner(draw: ImageDraw.ImageDraw, view: View, hud: Hud) -> None:
+    """A band in the outcome's colour across the top verge, with the outcome and when it came."""
+    text = hud.banner()
+    assert text is not None
+    height = round(view.verge * view.pixels_per_metre)
+    width = round((view.behind + view.ahead) * view.pixels_per_metre)
+    draw.rectangle([0, 0, width, height - 1], fill=banner_colour(hud.outcome))
+    size = max(10, round(0.65 * height))
+    _text(draw, (round(view.pixels_per_metre), round(0.15 * height)), text, size, TEXT)
+
+
+def _signed(x: float, digits: int = 1) -> str:
+    """``x`` with its sign always shown, a true minus sign, and no ``-0.0``."""
+    text = f"{abs(x):.{digits}f}"
+    if float(text) == 0.0:
+        return text
+    return ("+" if x > 0 else "−") + text
+
+
 def _lane_lines(
-    draw: ImageDraw.ImageDraw, pixels: Any, scene: dict[str, Any], span: tuple[float, float], width: int
+    draw: ImageDraw.ImageDraw, pixels: Any, scene: Mapping[str, Any], span: tuple[float, float], width: int
 ) -> None:
     """Solid road edges and dashed lane dividers (3 m dashes every 9 m, fixed to the road)."""
     half = float(scene["road_half_width"])
@@ -119,3 +319,31 @@ def _lane_lines(
         y = -half + k * lane_width
         for dash in np.arange(start, x1, 9.0):
             draw.line(pixels([[dash, y], [dash + 3.0, y]]), fill=LINE, width=width)
+
+
+def contact_sheet(
+    frames: Sequence[FrameArray], *, tiles: int = 8, columns: int = 2, scale: float = 0.5, gap: int = 6
+) -> FrameArray:
+    """``tiles`` frames evenly spaced through an episode (first and last included), in a grid.
+
+    Each frame is shrunk by ``scale``; tiles run left to right, then down, on white with
+    ``gap`` pixels between them. For a figure of one episode: the HUD of each tile says
+    when it was taken, and the last tile carries the outcome banner.
+    """
+    if not frames:
+        raise ValueError("a contact sheet needs at least one frame")
+    if tiles < 1 or columns < 1 or not 0.0 < scale <= 1.0:
+        raise ValueError(f"tiles and columns must be >= 1 and scale in (0, 1], got {tiles}, {columns}, {scale}")
+    picks = sorted({round(k) for k in np.linspace(0, len(frames) - 1, min(tiles, len(frames)))})
+    height, width = frames[0].shape[:2]
+    tile_w, tile_h = max(1, round(width * scale)), max(1, round(height * scale))
+    rows = math.ceil(len(picks) / columns)
+    used_columns = min(columns, len(picks))
+    sheet = Image.new(
+        "RGB", (used_columns * tile_w + (used_columns + 1) * gap, rows * tile_h + (rows + 1) * gap), (255, 255, 255)
+    )
+    for k, index in enumerate(picks):
+        tile = Image.fromarray(frames[index]).resize((tile_w, tile_h), Image.Resampling.LANCZOS)
+        row, column = divmod(k, columns)
+        sheet.paste(tile, (gap + column * (tile_w + gap), gap + row * (tile_h + gap)))
+    return np.asarray(sheet, dtype=np.uint8)

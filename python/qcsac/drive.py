@@ -10,7 +10,9 @@ unfinished episode is not recorded.
     python -m qcsac.drive --record my_demos.npz --joystick 0              # wheel or gamepad
 
 ``run`` is the loop without the command line: tests give it scripted pygame events
-(``SDL_VIDEODRIVER=dummy``) through ``tick_hook`` and any ``Controls``.
+(``SDL_VIDEODRIVER=dummy``) through ``tick_hook`` and any ``Controls``. It needs pygame
+(``pip install 'qcsac[drive]'``) and a display; without either the command says so in
+one line and exits with status 2.
 """
 
 from __future__ import annotations
@@ -28,13 +30,22 @@ from typing import Any
 
 import numpy as np
 
-from qcsac._pygame import pygame
-from qcsac.controls import Controls, JoystickControls, JoystickMapping, KeyboardControls, rate_action
+from qcsac._cli import Parser, UsageError, json_object
+from qcsac._cli import run as run_cli
+from qcsac.extras import require
+
+try:
+    from qcsac._pygame import pygame
+    from qcsac.controls import Controls, JoystickControls, JoystickMapping, KeyboardControls, rate_action
+except ImportError:  # without pygame, main() and run() name the extra that brings it, in one line
+    pygame = None  # type: ignore[assignment]
 from qcsac.demos.dataset import DemoDataset, Episode
 from qcsac.demos.generate import versions
 from qcsac.demos.storage import load, save
 from qcsac.drawing import RENDER_FPS, draw_scene
 from qcsac.sim import BatchSim, Outcome
+
+PROG = "python -m qcsac.drive"
 
 _OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
 
@@ -65,6 +76,7 @@ def run(
 
     ``tick_hook(tick)`` runs before each frame's events are read, so a test can post them.
     """
+    require("pygame", "drive", "The driving recorder")
     pygame.display.init()
     pygame.font.init()
     try:
@@ -191,11 +203,11 @@ def _fields(dataset: DemoDataset) -> dict[str, Any]:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.drive", description=__doc__.splitlines()[0])
+    parser = Parser(prog=PROG, description=__doc__.splitlines()[0])
     parser.add_argument("--record", type=Path, required=True, help="demonstration file to append episodes to")
     parser.add_argument("--driver", default=os.environ.get("USER", "anonymous"), help="who is driving")
     parser.add_argument("--seed", type=int, help="scenario seed (default: random, stored in the file)")
-    parser.add_argument("--config", type=json.loads, help="simulator overrides as JSON")
+    parser.add_argument("--config", type=json_object, help="simulator overrides as JSON")
     parser.add_argument("--episodes", type=int, help="stop after this many episodes")
     parser.add_argument("--joystick", type=int, help="pygame joystick index (gamepad or wheel); default keyboard")
     parser.add_argument("--steer-axis", type=int, default=0)
@@ -214,7 +226,7 @@ def controls_from(args: argparse.Namespace) -> Controls:
         return KeyboardControls()
     pygame.joystick.init()
     if args.joystick >= pygame.joystick.get_count():
-        raise SystemExit(f"no joystick {args.joystick}: pygame sees {pygame.joystick.get_count()}")
+        raise UsageError(f"no joystick {args.joystick}: pygame sees {pygame.joystick.get_count()}")
     mapping = JoystickMapping(
         steer_axis=args.steer_axis,
         steer_range=math.radians(args.steer_range),
@@ -226,9 +238,26 @@ def controls_from(args: argparse.Namespace) -> Controls:
     return JoystickControls(pygame.joystick.Joystick(args.joystick), mapping)
 
 
+def display_problem(environ: dict[str, str] | None = None, platform: str | None = None) -> str | None:
+    """Why no window can open here (None if one can): on Linux, no X11 or Wayland display and no SDL driver."""
+    env = os.environ if environ is None else environ
+    if not (platform or sys.platform).startswith("linux") or env.get("SDL_VIDEODRIVER"):
+        return None
+    if env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"):
+        return None
+    return "no display to open the recorder's window on (DISPLAY and WAYLAND_DISPLAY are unset); run it on a desktop"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs the recorder; returns the exit status."""
     args = parse_args(argv)
+    require("pygame", "drive", "The driving recorder")
+    problem = display_problem()
+    if problem is not None:
+        raise UsageError(problem)
+    if args.record.exists():
+        load(args.record)  # a corrupt file is reported before the window opens
+    BatchSim(1, seed=0, config=args.config, threads=1)
     dataset = run(
         args.record,
         controls_from(args),
@@ -242,5 +271,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def cli(argv: list[str] | None = None) -> int:
+    """``qcsac-drive``: ``main`` with one-line errors."""
+    return run_cli(main, argv, PROG)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli())

@@ -2,43 +2,139 @@
 
 Deterministic (mean) actions on random test scenarios whose seeds are disjoint from
 training's; prints success rate, successes and failures, and each failure outcome.
+With the avoidability oracle's labels of the same scenarios (``--oracle PATH``, or
+found in the cache that ``python -m qcsac.oracle`` fills) it adds the success rate
+among the avoidable scenarios and splits each failure into avoidable and not found.
+``--video DIR`` records some of the evaluated episodes, successes and failures.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
-from qcsac.learn.evaluation import evaluate
+from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_scenarios, run_episodes, split_by_avoidability, summarize
 from qcsac.policy import load_policy
+from qcsac.sim import Outcome
+
+
+def oracle_labels(path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None) -> Any:
+    """The labels to judge with: from ``path``, else the cached ones, else None."""
+    from qcsac.oracle.labels import find_labels, load_labels
+
+    labels = load_labels(path) if path is not None else find_labels(seed, episodes, config)
+    if labels is None:
+        return None
+    scenarios = evaluation_scenarios(episodes, seed, config)
+    if labels.seed != seed or [label.scenario for label in labels.labels] != scenarios:
+        raise UsageError(
+            f"{path}: its labels are for other scenarios than --episodes {episodes} --seed {seed} "
+            f"(labelled: seed {labels.seed}, {len(labels.labels)} episodes)"
+        )
+    return labels
+
+
+def pick_videos(outcomes: list[Outcome], count: int) -> list[int]:
+    """Up to ``count`` test episodes to record: failures and successes alternately, in episode order."""
+    failures = [k for k, o in enumerate(outcomes) if o is not Outcome.SUCCESS]
+    successes = [k for k, o in enumerate(outcomes) if o is Outcome.SUCCESS]
+    picked: list[int] = []
+    while len(picked) < count and (failures or successes):
+        for pool in (failures, successes):
+            if pool and len(picked) < count:
+                picked.append(pool.pop(0))
+    return sorted(picked)
+
+
+def record_videos(
+    policy: Any, picked: list[int], seed: int, config: dict[str, Any] | None, out: Path, fmt: str
+) -> list[Path]:
+    """Records the picked test episodes (pinned to their scenarios, so they replay exactly)."""
+    from qcsac.video import check_format, record_episodes
+
+    scenarios = evaluation_scenarios(max(picked) + 1, seed, config)
+    paths = record_episodes(
+        policy,
+        out,
+        seed=EVAL_SEED_BASE + seed,
+        episodes=len(picked),
+        config=config,
+        scenarios=[scenarios[k] for k in picked],
+        fmt=check_format(fmt),
+    )
+    named = []
+    for k, path in zip(picked, paths):
+        target = path.with_name(path.name.replace(f"episode-{picked.index(k):03d}-", f"test-{k:04d}-", 1))
+        named.append(path.rename(target))
+    return named
+
+
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt, checkpoint.pt or an SB3 model zip")
+    parser.add_argument("--episodes", type=int, default=500, help="test episodes (default: 500)")
+    parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
+    parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
+    parser.add_argument(
+        "--oracle",
+        type=Path,
+        default=None,
+        help="oracle label file of these scenarios (default: the cached labels, if any)",
+    )
+    parser.add_argument("--no-oracle", action="store_true", help="do not look for oracle labels")
+    parser.add_argument("--video", type=Path, default=None, help="record some evaluated episodes in this folder")
+    parser.add_argument("--video-episodes", type=int, default=6, help="how many, failures and successes (default: 6)")
+    parser.add_argument("--video-format", choices=("mp4", "gif"), default="mp4", help="video format (default: mp4)")
+    parser.add_argument("--json", type=Path, default=None, help="write the summary here")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    if args.video_episodes < 1:
+        parser.error(f"--video-episodes must be at least 1, got {args.video_episodes}")
+    if args.video is not None and args.video.exists() and any(args.video.iterdir()):
+        raise UsageError(f"--video {args.video} is not empty; videos are never written over others")
+    if args.video is not None:
+        from qcsac.video import check_format
+
+        check_format(args.video_format)
+    policy = load_policy(args.checkpoint)
+    labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
+    outcomes = run_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config)
+    summary = summarize(outcomes)
+    o = summary["outcomes"]
+    failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
+    print(f"| {'policy':<24} | success rate | success | fail | " + " | ".join(failures) + " |")
+    print(
+        f"| {args.checkpoint!s:<24} | {100 * summary['success_rate']:>11.1f}% | {summary['success']:>7} | "
+        f"{summary['fail']:>4} | " + " | ".join(f"{o[f]:>{len(f)}}" for f in failures) + " |"
+    )
+    if labels is not None:
+        split = split_by_avoidability(outcomes, labels.avoidable)
+        summary["oracle"] = split | {"labels_budget": labels.budget}
+        by = split["failures"]
+        print(
+            f"oracle: {split['avoidable']}/{args.episodes} avoidable; success among them "
+            f"{100 * split['success_among_avoidable']:.1f}%; failures avoidable / not found: "
+            + ", ".join(f"{f} {by[f]['avoidable']}/{by[f]['not_found']}" for f in failures)
+        )
+    if args.video is not None:
+        picked = pick_videos(outcomes, args.video_episodes)
+        summary["videos"] = [
+            str(p) for p in record_videos(policy, picked, args.seed, args.config, args.video, args.video_format)
+        ]
+        print(f"videos: {len(picked)} episodes in {args.video}")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
-    parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt or checkpoint.pt")
-    parser.add_argument("--episodes", type=int, default=500)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--config", type=json.loads, default=None, help="simulator overrides as JSON")
-    parser.add_argument("--json", type=Path, default=None, help="write the summary here")
-    args = parser.parse_args(argv)
-    try:
-        policy = load_policy(args.checkpoint)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    summary = evaluate(policy, args.episodes, args.seed, args.config)
-    o = summary["outcomes"]
-    print(f"| {'method':<24} | success rate | success | fail | collision | offroad | spin | timeout |")
-    print(
-        f"| {args.checkpoint!s:<24} | {100 * summary['success_rate']:>11.1f}% | {summary['success']:>7} | "
-        f"{summary['fail']:>4} | {o['collision']:>9} | {o['offroad']:>7} | {o['spin']:>4} | {o['timeout']:>7} |"
-    )
-    if args.json is not None:
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
-    return 0
+    """Entry point: user mistakes are one line on stderr and exit status 2 (``--debug`` shows the traceback)."""
+    return run(_main, argv, "python -m qcsac.evaluate")
 
 
 if __name__ == "__main__":

@@ -1,22 +1,42 @@
-"""Loading a trained policy for deployment: ``qcsac.load_policy(path)``."""
+"""Loading a trained policy for deployment: ``qcsac.load_policy(path)``.
+
+Two kinds of file give the same deterministic callable, observations (N, 98) float32 →
+actions (N, 2) float32: a run of ``qcsac.train`` (its directory, ``policy.pt`` or
+``checkpoint.pt``; π's mean action) and a Stable-Baselines3 model saved with
+``model.save("x.zip")`` (``model.predict(obs, deterministic=True)``), so
+``qcsac.evaluate`` and ``qcsac.render`` score and show either.
+"""
 
 from __future__ import annotations
 
+import importlib
+import json
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
 
-from qcsac.learn import checkpoint
-from qcsac.learn.networks import Actor
+from qcsac.extras import require
+
+if TYPE_CHECKING:
+    from qcsac.learn.networks import Actor
+
+Policy = Callable[[np.ndarray], np.ndarray]
 
 
 def load_actor(path: str | Path) -> Actor:
     """The actor of a run directory, a ``policy.pt`` or a ``checkpoint.pt``."""
+    require("torch", "train", "Loading a qcsac policy")
+    from qcsac.learn import checkpoint
+    from qcsac.learn.networks import Actor
+
     p = Path(path)
     if p.is_dir():
         p = p / "policy.pt"
+    if not p.is_file():
+        raise FileNotFoundError(f"no policy at {p}")
     state = checkpoint.load(p)
     if "actor" in state:
         weights = state["actor"]
@@ -33,16 +53,77 @@ def load_actor(path: str | Path) -> Actor:
     return actor
 
 
-def load_policy(path: str | Path) -> Callable[[np.ndarray], np.ndarray]:
-    """A deterministic policy: observations (N, obs_size) → actions (N, 2), float32 (π's mean)."""
-    actor = load_actor(path)
+def load_policy(path: str | Path) -> Policy:
+    """A deterministic policy: observations (N, obs_size) → actions (N, 2), float32.
+
+    ``path`` is a qcsac run directory, ``policy.pt`` or ``checkpoint.pt`` (π's mean), or
+    a Stable-Baselines3 ``.zip`` (its deterministic prediction).
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no policy at {p}")
+    if p.is_file() and zipfile.is_zipfile(p):
+        return load_sb3_policy(p)
+    require("torch", "train", "Loading a qcsac policy")
+    import torch
+
+    actor = load_actor(p)
     size = actor.scaler.scale.shape[0]
 
     @torch.no_grad()
     def policy(obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)
-        if x.ndim != 2 or x.shape[1] != size:
-            raise ValueError(f"observations must have shape (N, {size}), got {x.shape}")
+        _check_shape(x, size)
         return actor.mean_action(torch.from_numpy(x)).numpy()
 
     return policy
+
+
+def sb3_algorithm(path: str | Path) -> type[Any]:
+    """The SB3 (or sb3-contrib) algorithm class that saved the model zip at ``path``.
+
+    Off-policy algorithms have their own policy module (``stable_baselines3.sac.policies``);
+    PPO and A2C share ``stable_baselines3.common.policies`` and are told apart by PPO's
+    ``clip_range``.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+        module = str(data["policy_class"]["__module__"])
+    except (KeyError, ValueError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{path}: not a Stable-Baselines3 model zip ({err})") from err
+    package, _, rest = module.partition(".")
+    name = rest.split(".")[0]
+    if package not in ("stable_baselines3", "sb3_contrib") or not name:
+        raise ValueError(f"{path}: saved by {module}, not a Stable-Baselines3 algorithm")
+    if name == "common":
+        name = "ppo" if "clip_range" in data else "a2c"
+    algorithms = importlib.import_module(f"{package}.{name}")
+    for attribute in dir(algorithms):
+        if attribute.lower() == name:
+            cls: type[Any] = getattr(algorithms, attribute)
+            return cls
+    raise ValueError(f"{path}: no algorithm class in {package}.{name}")
+
+
+def load_sb3_policy(path: str | Path) -> Policy:
+    """A Stable-Baselines3 model zip as a deterministic batched policy."""
+    require("stable_baselines3", "dev", "Loading a Stable-Baselines3 model")
+    model = sb3_algorithm(path).load(str(path), device="cpu")
+    shape = model.observation_space.shape
+    if shape is None or len(shape) != 1:
+        raise ValueError(f"{path}: the model observes {shape}, not flat observations")
+    size = int(shape[0])
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float32)
+        _check_shape(x, size)
+        actions, _ = model.predict(x, deterministic=True)
+        return np.clip(np.asarray(actions, dtype=np.float32).reshape(x.shape[0], -1), -1.0, 1.0)
+
+    return policy
+
+
+def _check_shape(x: np.ndarray, size: int) -> None:
+    if x.ndim != 2 or x.shape[1] != size:
+        raise ValueError(f"observations must have shape (N, {size}), got {x.shape}")

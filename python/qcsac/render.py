@@ -1,25 +1,32 @@
-"""Record one episode of a policy as a GIF (pillow) or MP4 (imageio-ffmpeg).
+"""``python -m qcsac.render``: watch a policy drive: videos with a HUD, and contact sheets.
 
-``python -m qcsac.render --policy zero --seed 0 --out runs/zero.gif`` draws every step
-top-down (see ``qcsac.drawing``), the last frame showing how the episode ended.
+    python -m qcsac.render --policy runs/x --seed 0 --out runs/x.mp4                   # a trained policy
+    python -m qcsac.render --policy demonstrator --episodes 4 --out-dir runs/videos    # one file per episode
+    python -m qcsac.render --policy random --out runs/random.gif --sheet runs/random.png --camera fixed
+
+``--policy`` is a run directory, ``policy.pt``, ``checkpoint.pt`` or Stable-Baselines3
+``.zip`` (anything ``qcsac.load_policy`` reads), or ``zero``, ``random`` or
+``demonstrator``. Episode e of ``--seed`` s is the first episode of env e of
+``BatchSim(n, seed=s)``. ``--out`` writes episode 0 to one .gif or .mp4 file;
+``--out-dir`` writes ``--episodes`` files named by index and outcome
+(``qcsac.video.record_episodes``). MP4 needs ``pip install 'qcsac[video]'``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
-import gymnasium as gym
-import numpy as np
-from numpy.typing import NDArray
-from PIL import Image
+from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac.drawing import View
+from qcsac.policies import DEMONSTRATOR, POLICY_NAMES, Policy, named_policy
+from qcsac.sim import BatchSim
+from qcsac.video import FORMATS, check_format, play_episodes, record_episodes, save_contact_sheet, write_video
 
-from qcsac import ENV_ID
-from qcsac.drawing import RENDER_FPS
-from qcsac.policies import POLICY_NAMES, Policy, named_policy
+PROG = "python -m qcsac.render"
 
 
 @dataclass(frozen=True)
@@ -39,61 +46,114 @@ def record_episode(
     seed: int = 0,
     config: dict[str, Any] | None = None,
     scenario: dict[str, Any] | None = None,
+    view: View | None = None,
+    sheet: str | Path | None = None,
+    title: str = "",
 ) -> Episode:
-    """Runs one episode of ``policy`` and writes its frames to ``path`` (.gif or .mp4)."""
+    """Runs episode 0 of ``seed`` (or the pinned ``scenario``) and writes its frames to ``path`` (.gif or .mp4).
+
+    ``sheet`` also writes the episode's contact sheet there (PNG).
+    """
     path = Path(path)
     if path.suffix not in (".gif", ".mp4"):
         raise ValueError(f"path must end in .gif or .mp4, got {path.name!r}")
-    env = gym.make(ENV_ID, config=config, render_mode="rgb_array")
-    obs, _ = env.reset(seed=seed, options=None if scenario is None else {"scenario": scenario})
-    frames = [_frame(env)]
-    total, steps, outcome = 0.0, 0, "running"
-    while outcome == "running":
-        action = policy(obs[None, :])[0]
-        obs, reward, _, _, info = env.step(action)
-        total += float(reward)
-        steps += 1
-        outcome = info["outcome"]
-        frames.append(_frame(env))
-    env.close()
+    check_format(path.suffix[1:])
+    BatchSim(1, seed=0, config=config, threads=1)  # an invalid config fails before anything is written
+    pins = None if scenario is None else [scenario]
+    trace = play_episodes(policy, seed=seed, episodes=1, config=config, scenarios=pins, title=title)[0]
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_frames(frames, path)
-    return Episode(outcome=outcome, steps=steps, episode_return=total, path=str(path))
+    write_video(trace.frames(view), path)
+    if sheet is not None:
+        Path(sheet).parent.mkdir(parents=True, exist_ok=True)
+        save_contact_sheet(list(trace.frames(view)), sheet)
+    return Episode(outcome=trace.outcome, steps=trace.steps, episode_return=trace.episode_return, path=str(path))
 
 
-def _frame(env: gym.Env[Any, Any]) -> NDArray[np.uint8]:
-    frame = env.render()
-    assert isinstance(frame, np.ndarray), "the env was made with render_mode='rgb_array'"
-    return frame
+def policy_from(name: str, seed: int, config: dict[str, Any] | None) -> Policy:
+    """A reference policy by name, else the trained policy at that path."""
+    if name in (*POLICY_NAMES, DEMONSTRATOR):
+        return named_policy(name, seed, config)
+    if not Path(name).exists():
+        raise UsageError(f"--policy {name}: no such file or directory, and not one of {[*POLICY_NAMES, DEMONSTRATOR]}")
+    from qcsac import load_policy
+
+    return load_policy(name)
 
 
-def write_frames(frames: list[NDArray[np.uint8]], path: Path) -> None:
-    """Writes (H, W, 3) frames at the control rate: GIF with pillow, MP4 with imageio-ffmpeg."""
-    if path.suffix == ".gif":
-        images = [Image.fromarray(f) for f in frames]
-        images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / RENDER_FPS), loop=0)
-        return
-    try:
-        import imageio.v2 as imageio
-    except ImportError as e:
-        raise RuntimeError("MP4 output needs imageio and imageio-ffmpeg: pip install 'qcsac[video]'") from e
-    imageio.mimwrite(path, cast("list[Any]", frames), fps=RENDER_FPS, macro_block_size=1)
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Command line: record one episode of a reference policy."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.render", description=__doc__)
-    parser.add_argument("--policy", choices=POLICY_NAMES, default="zero", help="which reference driver")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (scenario and random actions)")
-    parser.add_argument("--out", type=Path, default=Path("runs/episode.gif"), help="output .gif or .mp4")
+def parse_args(argv: list[str] | None = None) -> Any:
+    """The command line."""
+    parser = Parser(prog=PROG, description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--policy", default="zero", help="zero, random, demonstrator, or a trained policy's path (default zero)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="episode seed: scenarios and random actions (default 0)")
+    target = parser.add_mutually_exclusive_group()
+    target.add_argument("--out", type=Path, help="one episode to this .gif or .mp4 (default runs/episode.gif)")
+    target.add_argument("--out-dir", type=Path, help="--episodes videos into this folder, named by index and outcome")
+    parser.add_argument("--episodes", type=int, default=1, help="episodes for --out-dir (default 1)")
+    parser.add_argument("--format", choices=FORMATS, default="mp4", help="video format for --out-dir (default mp4)")
+    parser.add_argument("--sheet", type=Path, help="with --out: also write the episode's contact sheet (PNG)")
+    parser.add_argument("--sheets", action="store_true", help="with --out-dir: a contact sheet beside each video")
+    parser.add_argument("--camera", choices=("follow", "fixed"), default="follow", help="follow the car or hold still")
+    parser.add_argument("--pixels-per-metre", type=float, default=View.pixels_per_metre, help="scale (default 12)")
+    parser.add_argument("--no-hud", action="store_true", help="the road alone, no HUD panel")
+    parser.add_argument("--scenario", type=json_object, help="pin the scenario, e.g. '{\"kick_impulse\": -1200}'")
+    parser.add_argument("--config", type=json_object, help="simulator overrides as JSON")
     parser.add_argument("--json", type=Path, help="also write the episode summary here")
     args = parser.parse_args(argv)
-    episode = record_episode(named_policy(args.policy, args.seed), args.out, seed=args.seed)
-    summary = f"{episode.outcome} after {episode.steps} steps, return {episode.episode_return:.1f}"
-    print(f"{args.policy}: {summary} -> {episode.path}")
-    if args.json:
-        args.json.write_text(json.dumps(asdict(episode), indent=2) + "\n")
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    if args.out is not None and args.out.suffix not in (".gif", ".mp4"):
+        parser.error(f"--out must end in .gif or .mp4, got {args.out.name!r}")
+    if args.pixels_per_metre <= 0:
+        parser.error("--pixels-per-metre must be positive")
+    if args.out_dir is None and args.out is None:
+        args.out = Path("runs/episode.gif")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Records the episodes the command line asks for; returns the exit status."""
+    args = parse_args(argv)
+    BatchSim(1, seed=0, config=args.config, threads=1)
+    fixed_x = -View.behind if args.camera == "fixed" else None
+    view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
+    policy = policy_from(args.policy, args.seed, args.config)
+    title = Path(args.policy).name if Path(args.policy).exists() else args.policy
+    if args.out is not None:
+        episode = record_episode(
+            policy, args.out, seed=args.seed, config=args.config, scenario=args.scenario, view=view, sheet=args.sheet
+        )
+        print(f"{args.policy}: {episode.outcome} after {episode.steps} steps, return {episode.episode_return:.1f}")
+        print(f"  -> {episode.path}" + (f", {args.sheet}" if args.sheet else ""))
+        summary: Any = asdict(episode)
+    else:
+        scenarios = None if args.scenario is None else [args.scenario] * args.episodes
+        paths = record_episodes(
+            policy,
+            args.out_dir,
+            seed=args.seed,
+            episodes=args.episodes,
+            config=args.config,
+            scenarios=scenarios,
+            fmt=args.format,
+            view=view,
+            contact_sheets=args.sheets,
+            title=title,
+        )
+        for path in paths:
+            print(path)
+        summary = {"videos": [str(p) for p in paths]}
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+    return 0
+
+
+def cli(argv: list[str] | None = None) -> int:
+    """``qcsac-render``: ``main`` with one-line errors."""
+    return run(main, argv, PROG)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(cli())

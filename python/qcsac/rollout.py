@@ -3,7 +3,7 @@
 ``python -m qcsac.rollout --episodes 200 --seed 0`` runs the zero-input and the
 uniform random driver for that many episodes each (env i of one ``BatchSim`` plays
 episode i) and prints how the episodes ended. With no input at least 80% should spin
-or leave the road (SPEC §3): a learner has something to fix. ``--gif-dir`` also
+or leave the road (docs/benchmark.md, scenario): a learner has something to fix. ``--gif-dir`` also
 records one episode of each driver.
 """
 

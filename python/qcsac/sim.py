@@ -1,4 +1,4 @@
-"""The Rust-backed simulator (SPEC §9): ``BatchSim``, its outcome codes and defaults.
+"""The Rust-backed simulator (docs/benchmark.md, interfaces): ``BatchSim``, its outcome codes and defaults.
 
 Everything numeric about the benchmark lives in the Rust crate ``vehicle_sim``; this
 module only names it for Python. ``default_config()`` is read from Rust, so no
@@ -22,7 +22,7 @@ __all__ = [
 ]
 
 REWARD_TERMS: tuple[str, ...] = ("safe", "prog", "aux", "term")
-"""Column names of ``info["reward_terms"]``: R_safe, R_prog, R_aux, R_term (SPEC §6)."""
+"""Column names of ``info["reward_terms"]``: R_safe, R_prog, R_aux, R_term (docs/benchmark.md, reward and outcomes)."""
 
 
 class Outcome(enum.IntEnum):

@@ -1,8 +1,13 @@
-"""``python -m qcsac.train``: train QC-SAC or a baseline on the benchmark (SPEC §9).
+"""``python -m qcsac.train``: train QC-SAC or a baseline on the benchmark (docs/learners.md).
 
 python -m qcsac.train --method qcsac --ablation full --seed 0 --episodes 3000 --out runs/qcsac-0
-python -m qcsac.train --resume runs/qcsac-0            # continue from its last checkpoint
-python -m qcsac.train --method sac --qnfd --sddu ...   # Fig. 7b: QNfD + SDDU on SAC
+python -m qcsac.train --resume runs/qcsac-0                 # continue from its last checkpoint
+python -m qcsac.train --resume runs/qcsac-0 --episodes 5000 # ... and extend it
+python -m qcsac.train --method sac --qnfd --sddu ...        # paper Fig. 7b: QNfD + SDDU on SAC
+
+A mistake in the command (an unknown config key, a missing demo file, a device this
+machine lacks, a flag that conflicts with a resumed run) is one line on stderr and exit
+code 2, before anything is written; so is Ctrl-C or SIGTERM, after a checkpoint.
 """
 
 from __future__ import annotations
@@ -11,76 +16,102 @@ import argparse
 import dataclasses
 import json
 import sys
+import traceback
 from pathlib import Path
+from typing import Any, NoReturn
 
-from qcsac.learn.settings import ABLATIONS, METHODS, TrainSettings
-from qcsac.learn.trainer import Trainer, TrainingDivergedError
+from qcsac.learn import checkpoint
+from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
+from qcsac.learn.trainer import CHECKPOINT, Trainer, TrainingDivergedError, TrainingInterruptedError, resume_settings
+
+SWITCHES = ("qnfd", "sddu", "fer")
+CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": PRECISIONS}
 
 
-def parse(argv: list[str] | None) -> tuple[TrainSettings, Path, bool, Path | None]:
-    """Settings, run directory, resume flag and summary path from the command line."""
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        import textwrap
+
+        return textwrap.wrap(text, width, break_on_hyphens=False)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Every :class:`TrainSettings` field as an option, its help the field's own docstring."""
+    parser = _Parser(
+        prog="python -m qcsac.train",
+        description=(__doc__ or "").split("\n\n")[0],
+        formatter_class=_HelpFormatter,
+        epilog=f"With --resume only {', '.join('--' + n.replace('_', '-') for n in RESUMABLE)} may change.",
+    )
+    docs = field_docs()
     defaults = TrainSettings()
-    parser = argparse.ArgumentParser(prog="python -m qcsac.train", description=__doc__.splitlines()[0])
-    parser.add_argument("--method", choices=METHODS, default=defaults.method)
-    parser.add_argument("--ablation", choices=ABLATIONS, default=defaults.ablation)
-    for name in ("qnfd", "sddu", "fer"):
-        parser.add_argument(f"--{name}", action=argparse.BooleanOptionalAction, default=None)
-    parser.add_argument("--seed", type=int, default=defaults.seed)
-    parser.add_argument("--episodes", type=int, default=defaults.episodes)
-    parser.add_argument("--num-envs", type=int, default=defaults.num_envs)
-    parser.add_argument("--demos", default=None, help="demonstration dataset (default: the built-in set)")
-    parser.add_argument("--device", choices=("cpu", "cuda"), default=defaults.device)
-    parser.add_argument("--out", type=Path, default=None, help="run directory (default: runs/METHOD-ABLATION-SEED)")
-    parser.add_argument("--resume", type=Path, default=None, help="continue the run in this directory")
-    parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     for f in dataclasses.fields(TrainSettings):
-        if f.name in (
-            "method",
-            "ablation",
-            "qnfd",
-            "sddu",
-            "fer",
-            "seed",
-            "episodes",
-            "num_envs",
-            "demos",
-            "device",
-            "config",
-        ):
-            continue
-        parser.add_argument(f"--{f.name.replace('_', '-')}", type=type(getattr(defaults, f.name)), default=None)
-    parser.add_argument("--config", type=json.loads, default=None, help="simulator overrides as JSON")
-    args = parser.parse_args(argv)
-    values = {k: v for k, v in vars(args).items() if k not in ("out", "resume", "json", "fer") and v is not None}
-    if args.fer is not None:
-        values["fer"] = args.fer
-    try:
-        settings = TrainSettings(**values)
-    except ValueError as e:
-        parser.error(str(e))
+        flag = f"--{f.name.replace('_', '-')}"
+        default = getattr(defaults, f.name)
+        shown = "from --method and --ablation" if f.name in ("qnfd", "sddu") else json.dumps(default)
+        if f.name == "demos":
+            shown = "the built-in set"
+        help_text = f"{docs[f.name].replace('``', '')} (default: {shown})"
+        # SUPPRESS: only flags actually given reach the settings, so a resume can tell them apart.
+        kwargs: dict[str, Any] = {"default": argparse.SUPPRESS, "help": help_text}
+        if f.name in SWITCHES:
+            kwargs["action"] = argparse.BooleanOptionalAction
+        elif f.name == "config":
+            kwargs.update(type=json.loads, metavar="JSON")
+        elif f.name in CHOICES:
+            kwargs["choices"] = CHOICES[f.name]
+        elif f.name == "demos":
+            kwargs["metavar"] = "PATH"
+        else:
+            kwargs["type"] = type(default)
+        parser.add_argument(flag, **kwargs)
+    parser.add_argument("--out", type=Path, help="run directory (default: runs/METHOD-ABLATION-SEED)")
+    parser.add_argument("--force", action="store_true", help="replace a run already in --out (default: refuse)")
+    parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its last checkpoint")
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the summary here (default: stdout only)")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error (default: one line)")
+    return parser
+
+
+def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Trainer:
     if args.resume is not None:
-        return settings, args.resume, True, args.json
+        if args.out is not None or args.force:
+            raise ValueError("--resume continues the run in its own folder; --out and --force do not apply")
+        state = checkpoint.load_latest(args.resume / CHECKPOINT)
+        return Trainer(resume_settings(state, given), args.resume, resume=state)
+    settings = TrainSettings(**given)
     out = args.out or Path("runs") / f"{settings.method}-{settings.ablation}-{settings.seed}"
-    return settings, out, False, args.json
+    return Trainer(settings, out, force=args.force)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point."""
-    settings, out, resume, summary_path = parse(argv)
-    if resume and not (out / "checkpoint.pt").exists():
-        print(f"error: --resume {out}: no checkpoint.pt there", file=sys.stderr)
-        return 2
-    trainer = Trainer(settings, out, resume=resume)
-    print(json.dumps(trainer.settings.to_dict(), sort_keys=True), flush=True)
+    args = build_parser().parse_args(argv)
+    setting_names = {f.name for f in dataclasses.fields(TrainSettings)}
+    given = {k: v for k, v in vars(args).items() if k in setting_names}
     try:
-        summary = trainer.run(progress=sys.stderr.isatty())
+        trainer = _trainer(args, given)
+        print(json.dumps(trainer.settings.to_dict(), sort_keys=True), flush=True)
+        summary = trainer.run(progress=True)
     except TrainingDivergedError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    summary["out"] = str(out)
+    except (ValueError, FileNotFoundError, TrainingInterruptedError, KeyboardInterrupt) as e:
+        if args.debug:
+            traceback.print_exc()
+        message = str(e) or "interrupted"
+        print(f"{'stopped' if isinstance(e, (TrainingInterruptedError, KeyboardInterrupt)) else 'error'}: {message}",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    summary["out"] = str(trainer.out)
     print(json.dumps(summary))
-    if summary_path is not None:
-        summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+    if args.json is not None:
+        args.json.write_text(json.dumps(summary, indent=2) + "\n")
     return 0
 
 

@@ -1,4 +1,4 @@
-//! `qcsac._sim.BatchSim`: N benchmark envs stepped in parallel (SPEC §9).
+//! `qcsac._sim.BatchSim`: N benchmark envs stepped in parallel (docs/benchmark.md, interfaces).
 //!
 //! Outputs are NumPy arrays allocated here and written by Rust in place; nothing is
 //! done per element in Python. Batch work runs through [`detached`], without the GIL.

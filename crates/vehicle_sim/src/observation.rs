@@ -1,4 +1,4 @@
-//! The observation vector (SPEC §4), float32, SI units:
+//! The observation vector (docs/benchmark.md, observation), float32, SI units:
 //! 0 side slip β · 1 v_long · 2 a_long · 3 a_lat · 4 cross-track error d (left +) ·
 //! 5 heading error ψ · 6 yaw rate · 7 steering-wheel angle · 8.. ray distances.
 

@@ -47,8 +47,8 @@ fn a_caught_kick_with_obstacles_passed_is_a_success() {
     assert_eq!(last.outcome, Outcome::Success);
     assert_eq!(last.terms.terminal, 50.0);
     // Success needs 100 grip steps after the kick (the rear axle reaches the plate
-    // at 1.5 m in the third step) and the obstacle passed.
-    assert!(env.steps() >= 100 + 3);
+    // at 1.5 m in the fourth step) and the obstacle passed.
+    assert!(env.steps() >= 100 + 4);
     let c = env.config();
     let rear = env.vehicle().x - 0.5 * c.vehicle.chassis.length;
     assert!(rear > c.scenario.kick_plate_x + 40.0 + c.scenario.obstacle_length);

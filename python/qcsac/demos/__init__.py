@@ -1,4 +1,4 @@
-"""Demonstrations (SPEC §7): a human-like demonstrator, the dataset it writes, and its file format.
+"""Demonstrations (docs/demonstrations.md): a human-like demonstrator, the dataset it writes, its file format.
 
 - ``generate(episodes, seed, settings, config)`` drives the benchmark with the demonstrator;
 - ``DemoDataset`` holds (s, a, r, s', terminated, truncated) with episode boundaries, returns,

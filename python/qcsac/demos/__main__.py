@@ -2,11 +2,14 @@
 
     python -m qcsac.demos --episodes 200 --seed 0 --out demos.npz --json summary.json
 
-The summary is SPEC §9's {"episodes", "steps", "success_rate", "outcomes"} plus the mean
-episode length and return. ``--set NAME=VALUE`` changes a ``DemonstratorSettings`` field
-(VALUE is JSON: ``--set reaction_delay_steps=[0,0]``), ``--competent`` switches every
-imperfection off, ``--config JSON`` overrides simulator settings, ``--minari DIR`` also
-writes a Minari copy.
+The summary is {"episodes", "steps", "success_rate", "outcomes"} plus the mean episode
+length and return. ``--set NAME=VALUE`` changes a ``DemonstratorSettings`` field (VALUE
+is JSON: ``--set reaction_delay_steps=[0,0]``), ``--competent`` switches every
+imperfection off, ``--config JSON`` overrides simulator settings. ``--minari DIR``
+also writes a Minari copy at DIR; ``--minari-id ID`` names it (default
+qcsac/OversteerAvoidance/demos-v0) and, without ``--minari``, puts it in Minari's own
+datasets folder, where ``minari.load_dataset(ID)`` and ``minari list local`` find it.
+Everything is checked before anything is written.
 """
 
 from __future__ import annotations
@@ -17,30 +20,44 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from qcsac._cli import Parser, UsageError, json_object, run
 from qcsac.demos.generate import generate
-from qcsac.demos.minari_export import to_minari
+from qcsac.demos.minari_export import DEFAULT_DATASET_ID, check_dataset_id, minari_root, to_minari
 from qcsac.demos.settings import DemonstratorSettings
 from qcsac.demos.storage import save
+from qcsac.extras import require
+from qcsac.sim import BatchSim
+
+PROG = "python -m qcsac.demos"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.demos", description=__doc__.splitlines()[0])
+    parser = Parser(prog=PROG, description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=200, help="episodes to record (default 200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of scenarios and driver (default 0)")
     parser.add_argument("--out", type=Path, required=True, help="demonstration file to write (.npz)")
     parser.add_argument("--json", type=Path, help="write the summary JSON here")
     parser.add_argument("--minari", type=Path, help="also export a Minari dataset folder here")
+    parser.add_argument(
+        "--minari-id",
+        help=f"Minari dataset id; alone, exports into Minari's datasets folder (default {DEFAULT_DATASET_ID})",
+    )
     parser.add_argument("--competent", action="store_true", help="switch every imperfection off")
     parser.add_argument(
         "--set", action="append", default=[], metavar="NAME=VALUE", help="a DemonstratorSettings field (JSON value)"
     )
     parser.add_argument(
-        "--config", type=json.loads, help='simulator overrides as JSON, e.g. \'{"road": {"lanes": 4}}\''
+        "--config", type=json_object, help='simulator overrides as JSON, e.g. \'{"road": {"lanes": 4}}\''
     )
     parser.add_argument("--num-envs", type=int, default=256, help="episodes stepped together (default 256)")
     parser.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if args.episodes < 0:
+        parser.error(f"--episodes must be >= 0, got {args.episodes}")
+    if args.out.suffix != ".npz":
+        parser.error(f"--out must be a .npz file, got {args.out.name!r}")
+    return args
 
 
 def settings_from(args: argparse.Namespace) -> DemonstratorSettings:
@@ -52,28 +69,44 @@ def settings_from(args: argparse.Namespace) -> DemonstratorSettings:
     for item in args.set:
         name, sep, value = item.partition("=")
         if not sep:
-            raise SystemExit(f"--set takes NAME=VALUE, got {item!r}")
+            raise UsageError(f"--set takes NAME=VALUE, got {item!r}")
         try:
             changes[name] = json.loads(value)
         except json.JSONDecodeError as err:
-            raise SystemExit(f"--set {name}: {value!r} is not JSON ({err})") from err
+            raise UsageError(f"--set {name}: {value!r} is not JSON ({err.msg})") from err
     return DemonstratorSettings.from_dict({**settings.to_dict(), **changes}) if changes else settings
+
+
+def minari_target(args: argparse.Namespace) -> tuple[Path, str] | None:
+    """Where the Minari copy goes and its id, checked (Minari installed, id valid, folder new); None for none."""
+    if args.minari is None and args.minari_id is None:
+        return None
+    require("minari", "minari", "--minari")
+    require("h5py", "minari", "--minari")
+    dataset_id = check_dataset_id(args.minari_id or DEFAULT_DATASET_ID)
+    folder = args.minari if args.minari is not None else minari_root() / dataset_id
+    if folder.exists():
+        raise FileExistsError(f"{folder} exists; the Minari export writes a new dataset")
+    return folder, dataset_id
 
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the command; returns the exit status."""
     args = parse_args(argv)
     settings = settings_from(args)
+    BatchSim(1, seed=0, config=args.config, threads=1)
+    minari = minari_target(args)
     dataset = generate(args.episodes, args.seed, settings, args.config, num_envs=args.num_envs, threads=args.threads)
     save(args.out, dataset)
-    if args.minari is not None:
-        to_minari(dataset, args.minari)
     summary = {
         **dataset.summary(),
         "mean_steps": dataset.num_steps / max(dataset.num_episodes, 1),
         "mean_return": dataset.mean_return,
         "out": str(args.out),
     }
+    if minari is not None:
+        summary["minari"] = str(to_minari(dataset, minari[0], minari[1]))
+        summary["minari_id"] = minari[1]
     text = json.dumps(summary, indent=2)
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -82,5 +115,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def cli(argv: list[str] | None = None) -> int:
+    """``qcsac-demos``: ``main`` with one-line errors."""
+    return run(main, argv, PROG)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli())

@@ -104,7 +104,7 @@ class DemoDataset:
         return {name: counts.get(name, 0) for name in ENDED_OUTCOMES}
 
     def summary(self) -> dict[str, Any]:
-        """The SPEC §9 summary: episodes, steps, success_rate, outcomes (name -> count)."""
+        """The summary ``qcsac.demos --json`` writes: episodes, steps, success_rate, outcomes (name -> count)."""
         return {
             "episodes": self.num_episodes,
             "steps": self.num_steps,

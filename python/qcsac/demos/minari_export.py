@@ -1,4 +1,11 @@
-"""Lossless export of a ``DemoDataset`` to a Minari dataset folder (HDF5 storage), and back.
+"""Lossless export of a ``DemoDataset`` to a Minari dataset (HDF5 storage), and back.
+
+A Minari dataset is a folder holding ``data/`` (``metadata.json``, ``main_data.hdf5``).
+``to_minari(d)`` writes it into Minari's own datasets folder (``$MINARI_DATASETS_PATH``,
+else ``~/.minari/datasets``) under its id, so ``minari.load_dataset(id)`` and
+``minari list local`` find it; ``to_minari(d, path)`` writes it at ``path`` instead
+(relative paths are fine). ``from_minari`` reads either: a dataset id, a dataset folder
+or its ``data/`` folder.
 
 Minari keeps an episode as L + 1 observations, L actions, rewards, terminations and
 truncations, which is exactly what a ``DemoDataset`` episode holds. Each episode's
@@ -22,6 +29,7 @@ import numpy as np
 from qcsac.demos.dataset import DemoDataset, DemoFormatError, Episode, from_episodes
 from qcsac.envs import ENV_ID
 from qcsac.envs.spaces import action_space, observation_space
+from qcsac.extras import available, require
 from qcsac.sim import BatchSim
 
 DEFAULT_DATASET_ID = "qcsac/OversteerAvoidance/demos-v0"
@@ -30,19 +38,39 @@ DEFAULT_DATASET_ID = "qcsac/OversteerAvoidance/demos-v0"
 _SETTINGS_KEY = "qcsac_settings"
 
 
-def to_minari(dataset: DemoDataset, path: str | os.PathLike[str], dataset_id: str = DEFAULT_DATASET_ID) -> Path:
-    """Writes ``dataset`` as a Minari dataset folder at ``path`` (which must not exist); returns it.
+def minari_root() -> Path:
+    """Minari's local datasets folder (``$MINARI_DATASETS_PATH``, else ``~/.minari/datasets``)."""
+    root = os.environ.get("MINARI_DATASETS_PATH")
+    return Path(root) if root else Path.home() / ".minari" / "datasets"
 
-    The folder is built beside ``path`` and renamed into place, so a failed export leaves nothing.
-    ``minari.MinariDataset(path)`` opens it.
+
+def check_dataset_id(dataset_id: str) -> str:
+    """``dataset_id`` if Minari accepts it (``namespace/name-vN``), else a ValueError saying the form."""
+    minari_dataset = require("minari.dataset.minari_dataset", "minari", "Minari export")
+    minari_dataset.parse_dataset_id(dataset_id)
+    return dataset_id
+
+
+def to_minari(
+    dataset: DemoDataset, path: str | os.PathLike[str] | None = None, dataset_id: str = DEFAULT_DATASET_ID
+) -> Path:
+    """Writes ``dataset`` as the Minari dataset ``dataset_id``; returns its folder.
+
+    The folder is ``path`` (which must not exist) or, without one, ``dataset_id`` in
+    Minari's datasets folder. It is built beside its target and renamed into place, so a
+    failed export leaves nothing. ``minari.MinariDataset(folder / "data")`` opens it, and
+    ``minari.load_dataset(dataset_id)`` too when it is in Minari's folder.
     """
-    from minari import __version__ as minari_version  # type: ignore[import-untyped, unused-ignore]
+    require("h5py", "minari", "Minari export")
+    minari = require("minari", "minari", "Minari export")
     from minari.data_collector import EpisodeBuffer  # type: ignore[import-untyped, unused-ignore]
     from minari.dataset.minari_storage import MinariStorage  # type: ignore[import-untyped, unused-ignore]
 
-    target = Path(path)
+    check_dataset_id(dataset_id)
+    # Minari mishandles relative paths (it joins them twice), so every path it sees is absolute.
+    target = (minari_root() / dataset_id if path is None else Path(path)).absolute()
     if target.exists():
-        raise FileExistsError(f"{target} exists; Minari export writes a new folder")
+        raise FileExistsError(f"{target} exists; Minari export writes a new dataset")
     target.parent.mkdir(parents=True, exist_ok=True)
     overrides = dataset.settings.get("config_overrides") or None
     sim = BatchSim(1, seed=0, config=overrides, threads=1)
@@ -50,7 +78,7 @@ def to_minari(dataset: DemoDataset, path: str | os.PathLike[str], dataset_id: st
     building = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
         storage = MinariStorage.new(
-            building,
+            building / "data",
             observation_space=observation_space(sim),
             action_space=action_space(),
             env_spec=spec,
@@ -82,7 +110,7 @@ def to_minari(dataset: DemoDataset, path: str | os.PathLike[str], dataset_id: st
         storage.update_metadata(
             {
                 "dataset_id": dataset_id,
-                "minari_version": minari_version,
+                "minari_version": minari.__version__,
                 "algorithm_name": str(dataset.settings.get("source", "unknown")),
                 "description": "Oversteer control and collision avoidance demonstrations (qcsac).",
                 _SETTINGS_KEY: json.dumps(dataset.settings, sort_keys=True),
@@ -95,11 +123,23 @@ def to_minari(dataset: DemoDataset, path: str | os.PathLike[str], dataset_id: st
     return target
 
 
-def from_minari(path: str | os.PathLike[str]) -> DemoDataset:
-    """The ``DemoDataset`` of a Minari folder written by ``to_minari``."""
-    from minari import MinariDataset  # type: ignore[import-untyped, unused-ignore]
+def minari_data_path(source: str | os.PathLike[str]) -> Path:
+    """The ``data/`` folder of a Minari dataset given as a folder, its ``data/`` or a local dataset id."""
+    path = Path(source)
+    for candidate in (path / "data", path, minari_root() / str(source) / "data"):
+        if (candidate / "metadata.json").is_file():
+            return candidate.absolute()
+    raise FileNotFoundError(
+        f"no Minari dataset at {source} (neither a folder with data/metadata.json nor a dataset in {minari_root()})"
+    )
 
-    minari_set = MinariDataset(Path(path))
+
+def from_minari(source: str | os.PathLike[str]) -> DemoDataset:
+    """The ``DemoDataset`` of a Minari dataset written by ``to_minari``: its id, folder or ``data/`` folder."""
+    minari = require("minari", "minari", "Reading a Minari dataset")
+    require("h5py", "minari", "Reading a Minari dataset")
+    path = minari_data_path(source)
+    minari_set = minari.MinariDataset(path)
     metadata = minari_set.storage.metadata
     if _SETTINGS_KEY not in metadata:
         raise DemoFormatError(f"{path}: not a qcsac export (no {_SETTINGS_KEY} in its metadata)")
@@ -124,9 +164,4 @@ def from_minari(path: str | os.PathLike[str]) -> DemoDataset:
 
 def minari_available() -> bool:
     """Whether the optional Minari export can run here."""
-    try:
-        import h5py  # type: ignore[import-untyped, unused-ignore]  # noqa: F401
-        import minari  # type: ignore[import-untyped, unused-ignore]  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    return available("minari") and available("h5py")

@@ -1,4 +1,4 @@
-"""Where each quantity sits in the 98-float observation (SPEC §4)."""
+"""Where each quantity sits in the 98-float observation (docs/benchmark.md, observation)."""
 
 SIDE_SLIP = 0
 """Side slip β [rad]."""

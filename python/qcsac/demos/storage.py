@@ -15,6 +15,10 @@ over the target, so a reader sees the old file or the new one, never half of one
 ``load`` rebuilds the ``DemoDataset``, which validates itself: a missing member, a wrong
 shape or dtype, an inconsistent episode index, a truncated or corrupt file all raise
 ``DemoFormatError`` naming what is wrong.
+
+``load`` also reads a Minari dataset written by ``to_minari`` (given as its folder or
+as a dataset id in Minari's local datasets folder), so every command that takes a
+demonstration file (``qcsac.train --demos``) takes a Minari dataset too.
 """
 
 from __future__ import annotations
@@ -90,10 +94,18 @@ def save(path: str | os.PathLike[str], dataset: DemoDataset) -> Path:
 
 
 def load(path: str | os.PathLike[str]) -> DemoDataset:
-    """Reads and validates the dataset at ``path``."""
+    """Reads and validates the dataset at ``path``: a ``.npz`` file, a Minari folder or a Minari dataset id."""
     source = Path(path)
     if not source.is_file():
-        raise FileNotFoundError(f"no demonstration file at {source}")
+        from qcsac.demos import minari_export
+
+        try:
+            minari_export.minari_data_path(path)
+        except FileNotFoundError:
+            raise FileNotFoundError(
+                f"no demonstration file at {source} (nor a Minari dataset folder or local dataset id)"
+            ) from None
+        return minari_export.from_minari(path)
     try:
         with np.load(source, allow_pickle=False) as archive:
             missing = [m for m in _MEMBERS if m not in archive.files]

@@ -5,6 +5,10 @@ autoreset logic with the vector env. The batch resets an ended episode within th
 a following ``reset()`` without seed or scenario continues with that fresh episode
 rather than drawing another, so env 0 of a vector env with the same seed sees exactly
 the scenarios this env sees.
+
+The env pickles and deep-copies (for ``AsyncVectorEnv(context="spawn")``, checkpoints,
+tree search): the copy is rebuilt from the config and ``BatchSim.save_state()``, and
+steps on bit for bit as the original would.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.drawing import RENDER_FPS, draw_scene
+from qcsac.drawing import RENDER_FPS, Hud, draw_scene
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.sim import REWARD_TERMS, BatchSim, Outcome
@@ -43,6 +47,7 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
+        self._config = config
         self._sim = BatchSim(1, config=config, threads=1)
         self.observation_space = observation_space(self._sim)
         self.action_space = action_space()
@@ -52,6 +57,10 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         # After a step, the state to show is the one it reached, even if autoreset has
         # already replaced it; after a reset, the fresh episode.
         self._after_step = False
+        self._steps = 0
+        self._outcome = Outcome.RUNNING.label
+        # What the last step reached, kept only across a pickle (the saved state holds the fresh episode).
+        self._frozen_end: tuple[dict[str, Any], dict[str, Any]] | None = None
 
     @property
     def sim(self) -> BatchSim:
@@ -73,6 +82,10 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         self._pinned = scenario is not None
         self._continuation = None
         self._after_step = False
+        self._frozen_end = None
+        self._steps = 0
+        self._outcome = Outcome.RUNNING.label
+        self._action[0] = 0.0
         info = {
             "outcome": Outcome.RUNNING.label,
             "scenario": self._sim.scenarios()[0],
@@ -90,24 +103,49 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         self._action[0] = array
         obs, reward, terminated, truncated, info = self._sim.step(self._action)
         self._after_step = True
+        self._frozen_end = None
+        self._steps += 1
         ended = bool(terminated[0] or truncated[0])
         # An unpinned episode that ended was already replaced by a fresh draw.
         self._continuation = obs[0] if ended and not self._pinned else None
         terms = info["reward_terms"][0].tolist()
+        self._outcome = _OUTCOME_LABELS[info["outcome"][0]]
         step_info = {
-            "outcome": _OUTCOME_LABELS[info["outcome"][0]],
+            "outcome": self._outcome,
             "reward_terms": dict(zip(REWARD_TERMS, terms)),
             "vehicle": self._vehicle(),
         }
         return info["final_obs"][0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), step_info
 
     def render(self) -> NDArray[np.uint8] | None:
-        """A top-down frame of the state the last step reached or reset started (rgb_array), or None."""
+        """A top-down frame of the state the last step reached or reset started (rgb_array), or None.
+
+        Its HUD shows the step, time, speed, β, yaw rate, wheel angle and the last action;
+        the frame of the step that ended an episode carries the outcome banner.
+        """
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make()")
             return None
-        return draw_scene(self._sim.scene(0, last_step=self._after_step))
+        hud = Hud.from_vehicle(self._vehicle(), step=self._steps, action=self._action[0], outcome=self._outcome)
+        scene = self._sim.scene(0, last_step=self._after_step) if self._frozen_end is None else self._frozen_end[0]
+        return draw_scene(scene, hud=hud)
 
     def _vehicle(self) -> dict[str, Any]:
         """The car as the last step or reset left it, as floats (wheel_speed as a (4,) array)."""
+        if self._frozen_end is not None:
+            return dict(self._frozen_end[1])
         return self._sim.vehicle(0, last_step=self._after_step)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        sim = state.pop("_sim")
+        if self._after_step and self._frozen_end is None:
+            state["_frozen_end"] = (sim.scene(0, last_step=True), sim.vehicle(0, last_step=True))
+        state["_sim_rebuild"] = (sim.seed, sim.save_state())
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        seed, saved = state.pop("_sim_rebuild")
+        self.__dict__.update(state)
+        self._sim = BatchSim(1, seed=seed, config=self._config, threads=1)
+        self._sim.load_state(saved)

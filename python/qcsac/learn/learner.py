@@ -65,7 +65,8 @@ class Learner:
         if not s.uses_critics:
             if demo is None:
                 raise ValueError("BC needs a demonstration batch")
-            loss = l1_per_row(self.actor.mean_action(demo.obs), demo.action).mean()
+            with self._passes():
+                loss = l1_per_row(self.actor.mean_action(demo.obs), demo.action).mean()
             self._step(self.actor_optim, loss)
             self._accumulate(torch.zeros(()), loss.detach(), torch.zeros(()), torch.zeros(()), torch.zeros(()))
             return
@@ -77,7 +78,7 @@ class Learner:
         # Critics on B = B_RL (∪ B_BC); one target pass also gives QCO's Q⁻(s_d, a_d).
         batch = critic_batch(rl, demo, s.uses_qnfd)
         n = len(batch)
-        with torch.no_grad():
+        with torch.no_grad(), self._passes():
             next_action, next_log_prob = self.actor.sample(batch.next_obs, self.generator)
             target_obs, target_action = batch.next_obs, next_action
             if qco_demo is not None:
@@ -87,7 +88,8 @@ class Learner:
             soft_next = q_target[:n] - alpha * next_log_prob
             y = batch.reward + s.gamma * (1.0 - batch.done) * soft_next
             q_target_demo = q_target[n:]
-        q = self.critic(batch.obs, batch.action)
+        with self._passes():
+            q = self.critic(batch.obs, batch.action)
         critic_loss = (q - y.unsqueeze(0)).pow(2).mean(dim=1).sum()
         self._step(self.critic_optim, critic_loss)
 
@@ -95,8 +97,9 @@ class Learner:
         m = len(rl)
         actor_obs = rl.obs if qco_demo is None else torch.cat([rl.obs, qco_demo.obs])
         self.critic.requires_grad_(False)
-        action, log_prob = self.actor.sample(actor_obs, self.generator)
-        q_pi = self.critic.min_q(actor_obs, action)
+        with self._passes():
+            action, log_prob = self.actor.sample(actor_obs, self.generator)
+            q_pi = self.critic.min_q(actor_obs, action)
         self.critic.requires_grad_(True)
         actor_loss = (alpha * log_prob[:m] - q_pi[:m]).mean()
         mean_c = torch.zeros(())
@@ -109,7 +112,9 @@ class Learner:
         elif s.method == "bcsac":
             if demo is None:
                 raise ValueError("BC-SAC needs a demonstration batch")
-            actor_loss = actor_loss - s.bc_lambda * self.actor.log_prob(demo.obs, demo.action).mean()
+            with self._passes():
+                demo_log_prob = self.actor.log_prob(demo.obs, demo.action)
+            actor_loss = actor_loss - s.bc_lambda * demo_log_prob.mean()
         self._step(self.actor_optim, actor_loss)
 
         alpha_loss = -(self.log_alpha * (log_prob[:m].detach() + s.target_entropy)).mean()
@@ -118,6 +123,10 @@ class Learner:
         with torch.no_grad():
             torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), s.tau)
         self._accumulate(critic_loss.detach(), actor_loss.detach(), alpha, mean_c.detach(), nonzero_c)
+
+    def _passes(self) -> torch.autocast:
+        """The arithmetic of the update's network passes: bf16 autocast, or unchanged for fp32."""
+        return torch.autocast(self.device.type, torch.bfloat16, enabled=self.settings.precision == "bf16")
 
     @staticmethod
     def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
@@ -143,7 +152,8 @@ class Learner:
         return float(self.log_alpha.detach().exp())
 
     def state_dict(self) -> dict[str, Any]:
-        """Networks, optimisers, temperature and the sampling generator."""
+        """Networks, optimisers, temperature, the sampling generator and the statistics
+        accumulated since the last read (a checkpoint may fall in mid-episode)."""
         return {
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),
@@ -153,6 +163,8 @@ class Learner:
             "critic_optim": self.critic_optim.state_dict(),
             "alpha_optim": self.alpha_optim.state_dict(),
             "generator": self.generator.get_state(),
+            "stats": self.stats.clone(),
+            "updates_since_read": self.updates_since_read,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -166,3 +178,5 @@ class Learner:
         self.critic_optim.load_state_dict(state["critic_optim"])
         self.alpha_optim.load_state_dict(state["alpha_optim"])
         self.generator.set_state(state["generator"])
+        self.stats.copy_(state["stats"])
+        self.updates_since_read = int(state["updates_since_read"])

@@ -38,7 +38,7 @@ class Actor(nn.Module):
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Mean and log-std of the pre-tanh Gaussian."""
-        mean, log_std = self.head(self.body(self.scaler(obs))).chunk(2, dim=-1)
+        mean, log_std = full_precision(self.head(self.body(self.scaler(obs)))).chunk(2, dim=-1)
         # Smoothly bounded log-std (CleanRL's form): no dead gradient at the clamp.
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)
         return mean, log_std
@@ -64,6 +64,12 @@ class Actor(nn.Module):
     def mean_action(self, obs: torch.Tensor) -> torch.Tensor:
         """The deterministic action tanh(μ) used for evaluation and by BC."""
         return torch.tanh(self.distribution(obs)[0])
+
+
+def full_precision(x: torch.Tensor) -> torch.Tensor:
+    """A bf16 network output (autocast) as fp32, for the squashing, densities, targets and
+    losses; any other tensor unchanged."""
+    return x.float() if x.dtype in (torch.bfloat16, torch.float16) else x
 
 
 def _gaussian_log_prob(noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
@@ -101,7 +107,7 @@ class TwinCritic(nn.Module):
             h = torch.baddbmm(b, h, w)
             if i < last:
                 h = torch.relu(h)
-        return h.squeeze(-1)
+        return full_precision(h.squeeze(-1))
 
     def min_q(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """min(Q_θ1, Q_θ2), the twin-critic estimate, (batch,)."""

@@ -2,7 +2,7 @@
 
 No running statistics: the demonstration set and the replay buffer must be seen on one
 scale from the first update, and a checkpoint's policy must not depend on data seen.
-Each entry is divided by a typical magnitude of its quantity (SPEC §4 order).
+Each entry is divided by a typical magnitude of its quantity (in the order of the observation vector).
 """
 
 from __future__ import annotations

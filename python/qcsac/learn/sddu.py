@@ -2,8 +2,10 @@
 
 At the end of each training episode: if its return r_epi beats the demonstration set's
 mean episode return r̄_epi, the episode joins the set and
-r̄_epi ← (r̄_epi·(|D| − 1) + r_epi) / |D|, with |D| the set's episode count after the
-append — the running form of eq. (r̄_epi = mean of the set's episode returns).
+r̄_epi ← (r̄_epi·(|D| − 1) + r_epi) / |D|, with |D| the count of episodes admitted so far
+— the running form of eq. (r̄_epi = mean of the set's episode returns). The set's memory
+cap (:class:`DemoSet`) may evict old appended episodes; r̄_epi and |D| still count them,
+so the rule does not depend on how much memory the run was given.
 """
 
 from __future__ import annotations
@@ -33,6 +35,6 @@ def offer_episode(
     if episode_return <= demo_set.mean_return:
         return False
     demo_set.append_episode(obs, action, reward, next_obs, done)
-    size = demo_set.episodes
+    size = demo_set.admitted_episodes
     demo_set.mean_return = (demo_set.mean_return * (size - 1) + episode_return) / size
     return True

@@ -16,6 +16,9 @@ METHODS = ("qcsac", "sac", "bcsac", "bc")
 ABLATIONS = ("full", "no-sddu", "no-qnfd", "none")
 """QC-SAC ablations of the paper's Fig. 7c: which of QNfD and SDDU are kept."""
 
+PRECISIONS = ("fp32", "bf16")
+"""Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
+
 
 @dataclass
 class TrainSettings:
@@ -39,6 +42,9 @@ class TrainSettings:
     """Parallel envs; each env step gives one gradient step (update-to-data ratio 1)."""
     device: str = "cpu"
     """Torch device for the networks and batches."""
+    precision: str = "fp32"
+    """Arithmetic of the gradient step's network passes: ``fp32``, or ``bf16`` (bfloat16 matmuls and
+    activations; weights, optimiser state, targets and losses stay fp32; acting stays fp32)."""
     hidden: int = 256
     """Width of both hidden layers of the actor and of each critic."""
     gamma: float = 0.99
@@ -67,12 +73,17 @@ class TrainSettings:
     harder on recent data)."""
     demos: str | None = None
     """Demonstration dataset path; None: the built-in set (made and cached on first use)."""
+    demo_capacity: int = 100_000
+    """Most transitions SDDU may add to the demonstration set; beyond it the oldest appended
+    episodes leave first (the loaded demonstrations never do). About 0.8 kB each in memory."""
     eval_every: int = 100
     """Evaluate on the held-out scenarios every this many training episodes (0: never)."""
     eval_episodes: int = 50
     """Held-out scenarios per periodic evaluation."""
     checkpoint_every: int = 50
-    """Write a checkpoint every this many training episodes."""
+    """Write a checkpoint every this many training episodes (and on Ctrl-C or SIGTERM)."""
+    status_every: int = 10
+    """When stderr is not a terminal, print a status line every this many episodes (0: never)."""
     config: dict[str, Any] = field(default_factory=dict)
     """Simulator overrides (nested, as ``BatchSim.default_config()``)."""
 
@@ -81,6 +92,8 @@ class TrainSettings:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
         if self.ablation not in ABLATIONS:
             raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.ablation != "full" and self.method != "qcsac":
             raise ValueError("--ablation applies to qcsac; use --qnfd/--sddu for the other methods")
         if self.method == "bc" and self.qnfd:
@@ -92,6 +105,12 @@ class TrainSettings:
             raise ValueError(f"gamma must be in (0, 1), got {self.gamma}")
         if not 0.0 < self.tau <= 1.0:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
+        if self.demo_capacity < 0:
+            raise ValueError(f"demo_capacity must be at least 0, got {self.demo_capacity}")
+        if self.demos is not None and not self.uses_demos:
+            raise ValueError(
+                f"--demos has no effect on {self.method} without --qnfd or --sddu (it uses no demonstrations)"
+            )
         if self.fer_scale <= 0.0:
             raise ValueError(f"fer_scale must be > 0, got {self.fer_scale}")
 
@@ -145,3 +164,30 @@ class TrainSettings:
         """Inverse of :meth:`to_dict`."""
         fields = {f.name for f in dataclasses.fields(cls)}
         return cls(**{k: v for k, v in data.items() if k in fields})
+
+
+RESUMABLE = ("episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every")
+"""Settings a resumed run may change: how long it runs, where and what it reports. Any
+other difference from the saved run would make it a different run."""
+
+
+def field_docs() -> dict[str, str]:
+    """The docstring under each field of :class:`TrainSettings`, read from this file's source."""
+    import ast
+    import inspect
+    import itertools
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(TrainSettings)))
+    body = tree.body[0].body if isinstance(tree.body[0], ast.ClassDef) else []
+    docs = {}
+    for node, following in itertools.pairwise(body):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(following, ast.Expr)
+            and isinstance(following.value, ast.Constant)
+            and isinstance(following.value.value, str)
+        ):
+            docs[node.target.id] = " ".join(following.value.value.split())
+    return docs

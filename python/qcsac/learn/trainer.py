@@ -5,14 +5,26 @@ D_RL and in each env's D_epi; at an episode's end apply SDDU and log it; then on
 gradient step per env step. Checkpoints hold everything that changes (networks,
 optimisers, buffers, demonstration set, generator, the simulator's state), so
 ``--resume`` continues as if never stopped.
+
+The run folder never loses or mixes data: everything is validated before the folder is
+made, an existing run is replaced only when asked (``force``), a resumed run must agree
+with the saved one except in :data:`RESUMABLE` settings, Ctrl-C and SIGTERM stop at the
+next step with a checkpoint, and a kill at any moment leaves a loadable checkpoint.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+import shutil
+import signal
+import sys
+import threading
 import time
 from collections import deque
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,23 +35,33 @@ from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.evaluation import HELD_OUT_SEED_BASE, run_episodes, summarize
 from qcsac.learn.learner import Learner
-from qcsac.learn.run_log import RunLog, versions, write_json_atomic
+from qcsac.learn.run_log import RunLog, file_digest, json_digest, versions, write_json_atomic
 from qcsac.learn.sddu import initial_mean_return, offer_episode
-from qcsac.learn.settings import TrainSettings
-from qcsac.learn.transitions import DemoSet, ReplayBuffer
+from qcsac.learn.settings import RESUMABLE, TrainSettings
+from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
 from qcsac.sim import BatchSim, Outcome
 
 CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.pt"
-FORMAT = 1
+FORMAT = 2
+RUN_FILES = ("config.json", "metrics.csv", "eval.jsonl", CHECKPOINT, "checkpoint.prev.pt", POLICY, "tb")
+"""What a run writes into its folder (and ``force`` removes)."""
 
 
 class TrainingDivergedError(RuntimeError):
     """A loss became NaN or infinite; the last good checkpoint is kept."""
 
 
-def load_demo_set(settings: TrainSettings, observation_size: int, action_size: int) -> DemoSet:
-    """D from the configured (or built-in) demonstrations, with r̄_epi."""
+class RunFolderError(ValueError):
+    """The run folder cannot be used as asked (it holds another run, or the flags conflict)."""
+
+
+class TrainingInterruptedError(Exception):
+    """Ctrl-C or SIGTERM stopped the run after writing a checkpoint."""
+
+
+def load_demo_set(settings: TrainSettings, observation_size: int, action_size: int) -> tuple[DemoSet, Path]:
+    """D from the configured (or built-in) demonstrations, with r̄_epi, and its file."""
     from qcsac import demos
 
     path = Path(settings.demos) if settings.demos else demos.builtin_path()
@@ -48,80 +70,165 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
         raise ValueError(
             f"{path}: observations have {data.observations.shape[1]} entries, the env has {observation_size}"
         )
-    demo_set = DemoSet(observation_size, action_size, settings.device, capacity=max(4096, 2 * data.num_steps))
-    for start, length in zip(data.episode_starts, data.episode_lengths):
-        rows = slice(int(start), int(start + length))
-        demo_set.append_episode(
-            data.observations[rows],
-            data.actions[rows],
-            data.rewards[rows],
-            data.next_observations[rows],
-            data.terminated[rows].astype(np.float32),
+    demo_set = DemoSet(observation_size, action_size, settings.device, appended_capacity=settings.demo_capacity)
+    rows = Batch(
+        *(
+            torch.from_numpy(np.asarray(a, dtype=np.float32))
+            for a in (data.observations, data.actions, data.rewards, data.next_observations, data.terminated)
         )
+    )
+    demo_set.load_originals(rows, len(data.episode_lengths))
     demo_set.mean_return = initial_mean_return(np.asarray(data.episode_returns))
-    return demo_set
+    return demo_set, path
+
+
+def resume_settings(state: dict[str, Any], given: dict[str, Any]) -> TrainSettings:
+    """The saved run's settings with the given :data:`RESUMABLE` ones; any other given
+    value that differs from the saved run is an error naming it."""
+    saved = TrainSettings.from_dict(state["settings"])
+    conflicts = [
+        f"{k} (saved {getattr(saved, k)!r}, given {v!r})"
+        for k, v in given.items()
+        if k not in RESUMABLE and getattr(saved, k) != v
+    ]
+    if conflicts:
+        raise RunFolderError(
+            "--resume continues the saved run; these differ from it: "
+            + "; ".join(conflicts)
+            + f" (only {', '.join(RESUMABLE)} may change)"
+        )
+    return dataclasses.replace(saved, **{k: v for k, v in given.items() if k in RESUMABLE})
+
+
+def check_device(device: str) -> None:
+    """A clear error for a device this machine lacks."""
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"--device {device}: torch sees no CUDA GPU on this machine")
+
+
+def prepare_folder(out: Path, force: bool) -> None:
+    """An empty run folder: an existing run is an error unless ``force`` removes it."""
+    existing = [name for name in RUN_FILES if (out / name).exists()]
+    if existing and not force:
+        raise RunFolderError(
+            f"{out} already holds a run ({', '.join(existing)}); continue it with --resume {out}, "
+            "or replace it with --force"
+        )
+    for name in existing:
+        target = out / name
+        shutil.rmtree(target) if target.is_dir() else target.unlink()
+    out.mkdir(parents=True, exist_ok=True)
 
 
 class Trainer:
     """One run in one directory."""
 
-    def __init__(self, settings: TrainSettings, out: Path, resume: bool = False) -> None:
+    def __init__(
+        self, settings: TrainSettings, out: Path, resume: dict[str, Any] | None = None, force: bool = False
+    ) -> None:
+        """A new run in ``out`` or, with ``resume`` (a loaded checkpoint), the saved one
+        continued. Nothing is written before the settings, device, simulator config
+        and demonstrations have been checked."""
         self.out = out
-        out.mkdir(parents=True, exist_ok=True)
-        state = checkpoint.load(out / CHECKPOINT) if resume else None
-        if state is not None:
-            saved = TrainSettings.from_dict(state["settings"])
-            saved.episodes = settings.episodes  # a resumed run may be extended
-            settings = saved
+        if resume is not None:
+            if resume["format"] != FORMAT:
+                raise ValueError(f"checkpoint format {resume['format']}, this version reads {FORMAT}")
+            settings = resume_settings(resume, dataclasses.asdict(settings))
         self.settings = settings
+        check_device(settings.device)
         torch.manual_seed(settings.seed)
         self.sim = BatchSim(settings.num_envs, seed=settings.seed, config=settings.config or None)
         n_obs, n_act = self.sim.observation_size, self.sim.action_size
         self.learner = Learner(settings, n_obs, n_act)
         self.replay = ReplayBuffer(settings.buffer_size, n_obs, n_act, settings.device)
-        self.demo_set = load_demo_set(settings, n_obs, n_act) if settings.uses_demos else None
+        self.demo_set: DemoSet | None = None
+        demo_path = None
+        if settings.uses_demos and resume is None:
+            self.demo_set, demo_path = load_demo_set(settings, n_obs, n_act)
+        elif settings.uses_demos:
+            self.demo_set = DemoSet(n_obs, n_act, settings.device, appended_capacity=settings.demo_capacity)
         self.obs = self.sim.reset(seed=settings.seed)
         self.records = [EpisodeRecord() for _ in range(settings.num_envs)]
         self.episodes_done = 0
         self.env_steps = 0
         self.updates = 0
         self.wall = 0.0
-        if state is not None:
-            self._load(state)
+        self.stop_signal: str | None = None
+        self.last_eval: tuple[int, float] | None = None
+        if resume is not None:
+            self._load(resume)
+            checkpoint.remove_temporaries(out)
+            self._record_resume()
         else:
-            write_json_atomic(out / "config.json", {"settings": settings.to_dict(), "versions": versions()})
-        self.log = RunLog(out, keep_rows=self.episodes_done if state is not None else None)
+            prepare_folder(out, force)
+            write_json_atomic(
+                out / "config.json",
+                {
+                    "settings": settings.to_dict(),
+                    "versions": versions(),
+                    "digests": {
+                        "sim_config_sha256": json_digest(self.sim.config()),
+                        "demo_set_sha256": None if demo_path is None else file_digest(demo_path),
+                        "demo_set_path": None if demo_path is None else str(demo_path),
+                    },
+                },
+            )
+        self.log = RunLog(out, keep_rows=self.episodes_done if resume is not None else None)
+
+    def _record_resume(self) -> None:
+        """config.json keeps the original provenance and lists each resume with its own."""
+        path = self.out / "config.json"
+        config = json.loads(path.read_text()) if path.exists() else {}
+        config["settings"] = self.settings.to_dict()
+        config.setdefault("resumes", []).append({"episode": self.episodes_done, "versions": versions()})
+        write_json_atomic(path, config)
 
     def run(self, progress: bool = True) -> dict[str, Any]:
-        """Trains until ``settings.episodes`` episodes are done; returns the final summary."""
+        """Trains until ``settings.episodes`` episodes are done; returns the final summary.
+
+        ``progress``: a bar on a terminal, else a status line every ``status_every``
+        episodes on stderr. Raises :class:`TrainingInterruptedError` after Ctrl-C or SIGTERM
+        (with a checkpoint written)."""
         s = self.settings
         bar = None
-        if progress:
+        if progress and sys.stderr.isatty():
             from tqdm import tqdm
 
             bar = tqdm(total=s.episodes, initial=self.episodes_done, unit="ep", dynamic_ncols=True)
         recent: deque[tuple[float, bool]] = deque(maxlen=100)
         start = time.perf_counter() - self.wall
+        session = (time.perf_counter(), self.env_steps)
         try:
-            while self.episodes_done < s.episodes:
-                before = self.episodes_done
-                finished = self._iteration(start)
-                for row in finished:
-                    recent.append((float(row["return"]), row["outcome"] == "success"))
-                if bar is not None and finished:
-                    bar.update(self.episodes_done - before)
-                    bar.set_postfix(
-                        steps=self.env_steps,
-                        success=f"{np.mean([r[1] for r in recent]):.2f}",
-                        ret=f"{np.mean([r[0] for r in recent]):.1f}",
-                    )
-                if _crossed(before, self.episodes_done, s.eval_every):
-                    summary = self.evaluate_held_out()
-                    self.log.evaluation(self.episodes_done, summary)
-                    _append_jsonl(self.out / "eval.jsonl", {"episode": self.episodes_done, **summary})
-                if _crossed(before, self.episodes_done, s.checkpoint_every) or self.episodes_done >= s.episodes:
-                    self.wall = time.perf_counter() - start
-                    self.save()
+            with self._stop_requests():
+                while self.episodes_done < s.episodes:
+                    if self.stop_signal is not None:
+                        self.wall = time.perf_counter() - start
+                        self.save()
+                        raise TrainingInterruptedError(
+                            f"{self.stop_signal}: stopped at episode {self.episodes_done} (env step "
+                            f"{self.env_steps}) with a checkpoint; continue with --resume {self.out}"
+                        )
+                    before = self.episodes_done
+                    finished = self._iteration(start)
+                    for row in finished:
+                        recent.append((float(row["return"]), row["outcome"] == "success"))
+                    if bar is not None and finished:
+                        bar.update(self.episodes_done - before)
+                        bar.set_postfix(steps=self.env_steps, **_recent_means(recent))
+                    elif progress and bar is None and _crossed(before, self.episodes_done, s.status_every):
+                        print(self._status_line(recent, session), file=sys.stderr, flush=True)
+                    if _crossed(before, self.episodes_done, s.eval_every):
+                        summary = self.evaluate_held_out()
+                        self.log.evaluation(self.episodes_done, summary)
+                        _append_jsonl(self.out / "eval.jsonl", {"episode": self.episodes_done, **summary})
+                        self.last_eval = (self.episodes_done, float(summary["success_rate"]))
+                        if progress:
+                            line = f"episode {self.episodes_done}: held-out success {summary['success_rate']:.3f}"
+                            line += f" ({summary['episodes']} scenarios)"
+                            bar.write(line, file=sys.stderr) if bar is not None else print(line, file=sys.stderr)
+                    if _crossed(before, self.episodes_done, s.checkpoint_every) or self.episodes_done >= s.episodes:
+                        self.wall = time.perf_counter() - start
+                        self.save()
         finally:
             if bar is not None:
                 bar.close()
@@ -132,6 +239,37 @@ class Trainer:
             "updates": self.updates,
             "wall_s": self.wall,
         }
+
+    @contextmanager
+    def _stop_requests(self) -> Iterator[None]:
+        """Ctrl-C and SIGTERM ask the loop to stop at the next step; a second one stops at once."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def request(signum: int, frame: object) -> None:
+            if self.stop_signal is not None:
+                raise KeyboardInterrupt
+            self.stop_signal = signal.Signals(signum).name
+
+        previous = {sig: signal.signal(sig, request) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    def _status_line(self, recent: deque[tuple[float, bool]], session: tuple[float, int]) -> str:
+        elapsed = max(time.perf_counter() - session[0], 1e-9)
+        rate = (self.env_steps - session[1]) / elapsed
+        means = _recent_means(recent)
+        line = (
+            f"episode {self.episodes_done}/{self.settings.episodes} | env steps {self.env_steps} | "
+            f"{rate:.0f} steps/s | return {means['ret']} | success {means['success']} (last {len(recent)})"
+        )
+        if self.last_eval is not None:
+            line += f" | held-out success {self.last_eval[1]:.3f} (episode {self.last_eval[0]})"
+        return line
 
     def _iteration(self, start: float) -> list[dict[str, Any]]:
         s = self.settings
@@ -218,8 +356,9 @@ class Trainer:
                 "wall": self.wall,
             },
             "torch_rng": torch.get_rng_state(),
+            "last_eval": self.last_eval,
         }
-        checkpoint.save_atomic(self.out / CHECKPOINT, state)
+        checkpoint.save_atomic(self.out / CHECKPOINT, state, keep_previous=True)
         checkpoint.save_atomic(
             self.out / POLICY,
             {
@@ -234,8 +373,6 @@ class Trainer:
         )
 
     def _load(self, state: dict[str, Any]) -> None:
-        if state["format"] != FORMAT:
-            raise ValueError(f"checkpoint format {state['format']}, this version reads {FORMAT}")
         self.learner.load_state_dict(state["learner"])
         self.replay.load_state_dict(state["replay"])
         if self.demo_set is not None and state["demo_set"] is not None:
@@ -251,12 +388,19 @@ class Trainer:
             c["wall"],
         )
         torch.set_rng_state(state["torch_rng"])
+        self.last_eval = state["last_eval"]
         evals = self.out / "eval.jsonl"
         if evals.exists():
             kept = [
                 line for line in evals.read_text().splitlines() if json.loads(line)["episode"] <= self.episodes_done
             ]
             evals.write_text("".join(line + "\n" for line in kept))
+
+
+def _recent_means(recent: deque[tuple[float, bool]]) -> dict[str, str]:
+    if not recent:
+        return {"ret": "-", "success": "-"}
+    return {"ret": f"{np.mean([r[0] for r in recent]):.1f}", "success": f"{np.mean([r[1] for r in recent]):.2f}"}
 
 
 def _crossed(before: int, after: int, every: int) -> bool:

@@ -1,11 +1,15 @@
 """Transition storage: the replay buffer D_RL and the demonstration set D.
 
-Both hold (s, a, r, s', d) rows in preallocated torch tensors and hand out batches by
-index, so sampling costs a few tensor ops and no Python work per sample.
+Both hold (s, a, r, s', d) rows in torch tensors and hand out batches by index, so
+sampling costs a few tensor ops and no Python work per sample. Both sample by *logical*
+index (age order), never by physical slot, so a checkpoint can store rows oldest first
+and a reload samples exactly the same rows. Checkpoints store s' only where it is not
+the s of the same env's next row (episode ends), about halving their size.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,8 +41,40 @@ class Batch:
         return (self.obs, self.action, self.reward, self.next_obs, self.done)
 
 
+COLUMNS = ("obs", "action", "reward", "next_obs", "done")
+
+
+def compact_rows(rows: Batch, stride: int) -> dict[str, Any]:
+    """Rows in age order as a checkpoint stores them: s' kept only where it differs from
+    the s ``stride`` rows later (the same env's next step)."""
+    n = len(rows)
+    differs = torch.ones(n, dtype=torch.bool)
+    if n > stride:
+        differs[:-stride] = (rows.next_obs[:-stride] != rows.obs[stride:]).any(dim=1).cpu()
+    # ``rows`` is a fresh gather (``batch``), so its tensors are stored without a copy.
+    return {
+        "rows": n,
+        "stride": stride,
+        "obs": rows.obs.cpu(),
+        "action": rows.action.cpu(),
+        "reward": rows.reward.cpu(),
+        "done": rows.done.cpu(),
+        "next_obs_differs": differs,
+        "next_obs": rows.next_obs.cpu()[differs],
+    }
+
+
+def expand_rows(state: dict[str, Any]) -> Batch:
+    """Inverse of :func:`compact_rows`."""
+    obs, stride, differs = state["obs"], int(state["stride"]), state["next_obs_differs"]
+    next_obs = torch.empty_like(obs)
+    next_obs[:-stride] = obs[stride:]
+    next_obs[differs] = state["next_obs"]
+    return Batch(obs, state["action"], state["reward"], next_obs, state["done"])
+
+
 class TransitionStore:
-    """Rows of (s, a, r, s', d) in tensors of a fixed capacity."""
+    """Rows of (s, a, r, s', d) in tensors of a given capacity."""
 
     def __init__(self, capacity: int, observation_size: int, action_size: int, device: str = "cpu") -> None:
         self.capacity = capacity
@@ -52,31 +88,20 @@ class TransitionStore:
     def _columns(self) -> tuple[torch.Tensor, ...]:
         return (self.obs, self.action, self.reward, self.next_obs, self.done)
 
-    def _write(self, index: torch.Tensor, rows: tuple[np.ndarray, ...]) -> None:
+    def _write(self, index: torch.Tensor, rows: tuple[np.ndarray | torch.Tensor, ...]) -> None:
         for column, values in zip(self._columns(), rows):
-            column[index] = torch.as_tensor(np.asarray(values, dtype=np.float32), device=column.device)
+            column[index.to(column.device)] = torch.as_tensor(values, dtype=torch.float32, device=column.device)
+
+    def _resize(self, capacity: int) -> None:
+        """Grows every column in place (row-major: the rows held keep their slots)."""
+        for column in self._columns():
+            column.resize_((capacity, *column.shape[1:]))
+        self.capacity = capacity
 
     def batch(self, index: torch.Tensor) -> Batch:
-        """The rows at ``index``."""
+        """The rows at physical slots ``index``."""
         index = index.to(self.obs.device)
         return Batch(*(column.index_select(0, index) for column in self._columns()))
-
-    def state_dict(self) -> dict[str, Any]:
-        """The filled rows, for checkpoints."""
-        n = self.size
-        return {
-            "size": n,
-            **{k: v[:n].clone() for k, v in zip(("obs", "action", "reward", "next_obs", "done"), self._columns())},
-        }
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Inverse of :meth:`state_dict`."""
-        n = int(state["size"])
-        if n > self.capacity:
-            raise ValueError(f"checkpoint holds {n} transitions, capacity is {self.capacity}")
-        for name, column in zip(("obs", "action", "reward", "next_obs", "done"), self._columns()):
-            column[:n] = state[name]
-        self.size = n
 
 
 class ReplayBuffer(TransitionStore):
@@ -85,80 +110,145 @@ class ReplayBuffer(TransitionStore):
     def __init__(self, capacity: int, observation_size: int, action_size: int, device: str = "cpu") -> None:
         super().__init__(capacity, observation_size, action_size, device)
         self.position = 0
+        self.stride = 1
 
     def add(
         self, obs: np.ndarray, action: np.ndarray, reward: np.ndarray, next_obs: np.ndarray, done: np.ndarray
     ) -> None:
         """Appends one row per env (arrays with a leading env axis)."""
         n = len(obs)
+        self.stride = n
         index = (torch.arange(n) + self.position) % self.capacity
         self._write(index, (obs, action, reward, next_obs, done))
         self.position = (self.position + n) % self.capacity
         self.size = min(self.size + n, self.capacity)
 
+    def _slots(self, rows: torch.Tensor) -> torch.Tensor:
+        """Physical slots of logical rows (0 = the oldest held)."""
+        return (self.position - self.size + rows) % self.capacity
+
     def sample(self, count: int, generator: torch.Generator, fer_scale: float | None) -> Batch:
         """``count`` rows: uniform, or FER ages (0 = newest) when ``fer_scale`` is set."""
         if fer_scale is None:
-            index = torch.randint(self.size, (count,), generator=generator)
+            rows = torch.randint(self.size, (count,), generator=generator)
         else:
-            ages = recency_ages(self.size, count, fer_scale, generator)
-            index = (self.position - 1 - ages) % self.capacity
-        return self.batch(index)
+            rows = self.size - 1 - recency_ages(self.size, count, fer_scale, generator)
+        return self.batch(self._slots(rows))
 
     def state_dict(self) -> dict[str, Any]:
-        """Rows in age order (oldest first) so a reload needs no wrap-around."""
-        n = self.size
-        order = (torch.arange(n) + self.position - n) % self.capacity
-        rows = self.batch(order)
-        names = ("obs", "action", "reward", "next_obs", "done")
-        return {"size": n, "capacity": self.capacity, **{k: v.clone() for k, v in zip(names, rows.fields())}}
+        """The rows, oldest first (sampling is by age, so a reload needs no wrap-around)."""
+        rows = self.batch(self._slots(torch.arange(self.size)))
+        return {"capacity": self.capacity, **compact_rows(rows, self.stride)}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`state_dict`."""
-        super().load_state_dict(state)
-        self.position = self.size % self.capacity
+        rows = expand_rows(state)
+        n = len(rows)
+        if n > self.capacity:
+            raise ValueError(f"checkpoint holds {n} transitions, capacity is {self.capacity}")
+        self._write(torch.arange(n), rows.fields())
+        self.size, self.position, self.stride = n, n % self.capacity, int(state["stride"])
 
 
 class DemoSet(TransitionStore):
-    """D: the demonstration set, which SDDU grows; it knows its episodes' mean return r̄_epi."""
+    """D: the loaded demonstrations, never evicted, then SDDU's appended episodes as a FIFO
+    of at most ``appended_capacity`` transitions (the oldest whole episodes leave first).
 
-    def __init__(self, observation_size: int, action_size: int, device: str = "cpu", capacity: int = 4096) -> None:
-        super().__init__(capacity, observation_size, action_size, device)
-        self.episodes = 0
+    Storage grows in place by half its size at a time up to the cap, then the appended
+    part is a ring. It knows r̄_epi (``mean_return``) and how many episodes it ever
+    admitted (``admitted_episodes``, the |D| of SDDU's running mean, unaffected by eviction).
+    """
+
+    def __init__(
+        self, observation_size: int, action_size: int, device: str = "cpu", appended_capacity: int = 100_000
+    ) -> None:
+        super().__init__(0, observation_size, action_size, device)
+        self.appended_capacity = appended_capacity
+        self.original_rows = 0
+        self.original_episodes = 0
+        self.appended: deque[int] = deque()  # appended episodes' lengths, oldest first
+        self.appended_rows = 0
+        self.head = 0  # slot (after the originals) of the oldest appended row
+        self.admitted_episodes = 0
         self.mean_return = 0.0
+
+    @property
+    def episodes(self) -> int:
+        """Episodes held now."""
+        return self.original_episodes + len(self.appended)
+
+    @property
+    def ring_capacity(self) -> int:
+        return self.capacity - self.original_rows
+
+    def load_originals(self, rows: Batch, episodes: int) -> None:
+        """The loaded demonstration set (only into an empty set)."""
+        if self.size:
+            raise ValueError("the original demonstrations go into an empty set")
+        n = len(rows)
+        self._resize(n + min(self.appended_capacity, 4096))
+        self._write(torch.arange(n), rows.fields())
+        self.original_rows, self.original_episodes, self.size = n, episodes, n
+        self.admitted_episodes = episodes
 
     def append_episode(
         self, obs: np.ndarray, action: np.ndarray, reward: np.ndarray, next_obs: np.ndarray, done: np.ndarray
-    ) -> None:
-        """Adds one episode's rows (it does not touch ``mean_return``: that is SDDU's rule)."""
+    ) -> bool:
+        """Adds one episode's rows, evicting the oldest appended episodes beyond the cap;
+        an episode longer than the cap is not stored. It does not touch ``mean_return``
+        (that is SDDU's rule). True when stored."""
         n = len(obs)
-        if self.size + n > self.capacity:
-            self._grow(max(2 * self.capacity, self.size + n))
-        self._write(torch.arange(self.size, self.size + n), (obs, action, reward, next_obs, done))
-        self.size += n
-        self.episodes += 1
+        self.admitted_episodes += 1
+        if n > self.appended_capacity:
+            return False
+        needed = self.appended_rows + n
+        if needed > self.ring_capacity and self.ring_capacity < self.appended_capacity:
+            grown = max(needed, self.ring_capacity + self.ring_capacity // 2)
+            self._resize(self.original_rows + min(self.appended_capacity, grown))
+        while self.appended_rows + n > self.appended_capacity:
+            oldest = self.appended.popleft()
+            self.head = (self.head + oldest) % self.ring_capacity
+            self.appended_rows -= oldest
+        slots = self.original_rows + (self.head + self.appended_rows + torch.arange(n)) % self.ring_capacity
+        self._write(slots, (obs, action, reward, next_obs, done))
+        self.appended.append(n)
+        self.appended_rows += n
+        self.size = self.original_rows + self.appended_rows
+        return True
 
-    def _grow(self, capacity: int) -> None:
-        old = self._columns()
-        self.capacity = capacity
-        for name, column in zip(("obs", "action", "reward", "next_obs", "done"), old):
-            grown = torch.zeros((capacity, *column.shape[1:]), device=column.device)
-            grown[: self.size] = column[: self.size]
-            setattr(self, name, grown)
+    def _slots(self, rows: torch.Tensor) -> torch.Tensor:
+        """Physical slots of logical rows (originals, then appended oldest first)."""
+        appended = self.original_rows + (self.head + rows - self.original_rows) % max(self.ring_capacity, 1)
+        return torch.where(rows < self.original_rows, rows, appended)
 
     def sample(self, count: int, generator: torch.Generator) -> Batch:
         """``count`` rows drawn uniformly."""
-        return self.batch(torch.randint(self.size, (count,), generator=generator))
+        return self.batch(self._slots(torch.randint(self.size, (count,), generator=generator)))
 
     def state_dict(self) -> dict[str, Any]:
-        """Rows plus the episode count and r̄_epi."""
-        return {**super().state_dict(), "episodes": self.episodes, "mean_return": self.mean_return}
+        """Rows in logical order plus the episode bookkeeping and r̄_epi."""
+        return {
+            **compact_rows(self.batch(self._slots(torch.arange(self.size))), 1),
+            "original_rows": self.original_rows,
+            "original_episodes": self.original_episodes,
+            "appended": list(self.appended),
+            "admitted_episodes": self.admitted_episodes,
+            "mean_return": self.mean_return,
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Inverse of :meth:`state_dict`."""
-        n = int(state["size"])
-        if n > self.capacity:
-            self._grow(n)
-        super().load_state_dict(state)
-        self.episodes = int(state["episodes"])
+        rows = expand_rows(state)
+        self.original_rows = int(state["original_rows"])
+        self.original_episodes = int(state["original_episodes"])
+        self.appended = deque(int(n) for n in state["appended"])
+        self.appended_rows = sum(self.appended)
+        if self.appended_rows > self.appended_capacity:
+            raise ValueError(
+                f"checkpoint holds {self.appended_rows} appended transitions, the cap is {self.appended_capacity}"
+            )
+        self.size, self.head = len(rows), 0
+        self._resize(max(self.size, self.original_rows + min(self.appended_capacity, 4096)))
+        self._write(torch.arange(self.size), rows.fields())
+        self.admitted_episodes = int(state["admitted_episodes"])
         self.mean_return = float(state["mean_return"])

@@ -8,26 +8,33 @@ reused unless ``--recompute``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
+from qcsac._cli import Parser, json_object, run
 from qcsac.oracle.cem import CemSettings
-from qcsac.oracle.labels import label_test_scenarios, stderr_progress
+from qcsac.oracle.labels import full_config, label_test_scenarios, stderr_progress
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.oracle", description=__doc__.splitlines()[0])
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog="python -m qcsac.oracle", description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=500, help="test episodes to label (default: 500)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed, as qcsac.evaluate's (default: 0)")
-    parser.add_argument("--config", type=json.loads, default=None, help="simulator overrides as JSON")
+    parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
-    parser.add_argument("--cem-candidates", type=int, default=CemSettings.candidates,
-                        help=f"CEM candidates per scenario and iteration (default: {CemSettings.candidates})")
-    parser.add_argument("--cem-iterations", type=int, default=CemSettings.iterations,
-                        help=f"CEM iterations per scenario (default: {CemSettings.iterations})")
+    parser.add_argument(
+        "--cem-candidates",
+        type=int,
+        default=CemSettings.candidates,
+        help=f"CEM candidates per scenario and iteration (default: {CemSettings.candidates})",
+    )
+    parser.add_argument(
+        "--cem-iterations",
+        type=int,
+        default=CemSettings.iterations,
+        help=f"CEM iterations per scenario (default: {CemSettings.iterations})",
+    )
     parser.add_argument("--recompute", action="store_true", help="ignore cached labels")
     parser.add_argument("--out", type=Path, default=None, help="also write the label file here")
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
@@ -37,22 +44,31 @@ def main(argv: list[str] | None = None) -> int:
     if args.cem_candidates < 2 or args.cem_iterations < 0:
         parser.error("--cem-candidates must be >= 2 and --cem-iterations >= 0")
     settings = CemSettings(candidates=args.cem_candidates, iterations=args.cem_iterations)
-    try:
-        labels, path = label_test_scenarios(args.episodes, args.seed, args.config, settings, args.threads,
-                                            stderr_progress, use_cache=not args.recompute)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    summary = labels.summary() | {"seed": args.seed, "timing_s": labels.timing, "labels": str(path),
-                                  "budget": labels.budget}
-    print(f"{summary['avoidable']}/{summary['episodes']} avoidable ({100 * summary['avoidable_fraction']:.1f}%): "
-          f"{summary['by_method']['bank']} by the bank, {summary['by_method']['cem']} by CEM; "
-          f"{summary['not_found']} not found; {labels.timing.get('total', 0.0):.0f} s; labels in {path}")
+    full_config(args.config)  # an invalid setting fails here, before any work
+    labels, path = label_test_scenarios(
+        args.episodes, args.seed, args.config, settings, args.threads, stderr_progress, use_cache=not args.recompute
+    )
+    summary = labels.summary() | {
+        "seed": args.seed,
+        "timing_s": labels.timing,
+        "labels": str(path),
+        "budget": labels.budget,
+    }
+    print(
+        f"{summary['avoidable']}/{summary['episodes']} avoidable ({100 * summary['avoidable_fraction']:.1f}%): "
+        f"{summary['by_method']['bank']} by the bank, {summary['by_method']['cem']} by CEM; "
+        f"{summary['not_found']} not found; {labels.timing.get('total', 0.0):.0f} s; labels in {path}"
+    )
     if args.out is not None:
         labels.save(args.out)
     if args.json is not None:
         args.json.write_text(json.dumps(summary, indent=2) + "\n")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: user mistakes are one line on stderr and exit status 2 (``--debug`` shows the traceback)."""
+    return run(_main, argv, "python -m qcsac.oracle")
 
 
 if __name__ == "__main__":

@@ -119,8 +119,10 @@ def search(
     n, m, k = settings.candidates, settings.segments, max(1, round(settings.elite_fraction * settings.candidates))
     mean = np.array(start, dtype=np.float64).reshape(len(scenarios), 2 * m)
     std_floor = np.concatenate([np.full(m, settings.min_angle_std), np.full(m, settings.min_pedal_std)])
-    std = np.tile(np.concatenate([np.full(m, settings.initial_angle_std), np.full(m, settings.initial_pedal_std)]),
-                  (len(scenarios), 1))
+    std = np.tile(
+        np.concatenate([np.full(m, settings.initial_angle_std), np.full(m, settings.initial_pedal_std)]),
+        (len(scenarios), 1),
+    )
     results = [CemResult(None, 0, 0) for _ in scenarios]
     open_ = list(range(len(scenarios)))
     for iteration in range(settings.iterations):
@@ -130,8 +132,9 @@ def search(
         # The first candidate replays the mean itself, so a good start is never lost to noise.
         theta[:, 0] = mean[open_]
         pins = [scenarios[i] for i in open_ for _ in range(n)]
-        r: Rollouts = roll_out(pins, segment_controller(theta.reshape(-1, 2 * m), settings, config),
-                               settings.horizon, config, threads)
+        r: Rollouts = roll_out(
+            pins, segment_controller(theta.reshape(-1, 2 * m), settings, config), settings.horizon, config, threads
+        )
         score = progress_score(r, np.repeat(obstacle_end[open_], n)).reshape(len(open_), n)
         still_open = []
         for row, i in enumerate(open_):

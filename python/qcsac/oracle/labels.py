@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.demos.builtin import cache_dir
-from qcsac.learn.evaluation import test_scenarios
+from qcsac.learn.evaluation import evaluation_scenarios
 from qcsac.oracle import cem, manoeuvres
 from qcsac.oracle.rollout import progress_score, roll_out
 from qcsac.sim import BatchSim, Outcome
@@ -61,8 +61,12 @@ class Label:
         d: dict[str, Any] = {"episode": self.episode, "avoidable": self.avoidable, "scenario": self.scenario}
         if self.avoidable:
             assert self.actions is not None
-            d |= {"method": self.method, "steps": len(self.actions), "final_obs_sha256": self.final_obs_sha256,
-                  "actions": [[float(a), float(b)] for a, b in self.actions]}
+            d |= {
+                "method": self.method,
+                "steps": len(self.actions),
+                "final_obs_sha256": self.final_obs_sha256,
+                "actions": [[float(a), float(b)] for a, b in self.actions],
+            }
         return d
 
     @classmethod
@@ -128,8 +132,9 @@ def load_labels(path: Path) -> Labels:
         raise ValueError(f"{path}: not a readable oracle label file ({e})") from None
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise ValueError(f"{path}: not an oracle label file of format {FORMAT}")
-    return Labels(d["seed"], d["config_digest"], d["budget"], [Label.from_dict(x) for x in d["labels"]],
-                  d.get("timing_s", {}))
+    return Labels(
+        d["seed"], d["config_digest"], d["budget"], [Label.from_dict(x) for x in d["labels"]], d.get("timing_s", {})
+    )
 
 
 def budget(cem_settings: cem.CemSettings) -> dict[str, Any]:
@@ -137,8 +142,10 @@ def budget(cem_settings: cem.CemSettings) -> dict[str, Any]:
     return {
         "revision": ORACLE_REVISION,
         "bank": {
-            "candidates_per_scenario": len(manoeuvres.START_TIMES) * len(manoeuvres.CROSS_TRACK_GAINS)
-            * len(manoeuvres.PEDAL_PROFILES) * 2,
+            "candidates_per_scenario": len(manoeuvres.START_TIMES)
+            * len(manoeuvres.CROSS_TRACK_GAINS)
+            * len(manoeuvres.PEDAL_PROFILES)
+            * 2,
             "start_times_s": list(manoeuvres.START_TIMES),
             "cross_track_gains": list(manoeuvres.CROSS_TRACK_GAINS),
             "pedal_profiles": [list(p) for p in manoeuvres.PEDAL_PROFILES],
@@ -182,8 +189,9 @@ def _digest(obs: NDArray[np.float32]) -> str:
     return hashlib.sha256(np.ascontiguousarray(obs, dtype=np.float32).tobytes()).hexdigest()
 
 
-def _run_bank(scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None,
-              say: Progress) -> tuple[list[Label | None], list[NDArray[np.float32]]]:
+def _run_bank(
+    scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None, say: Progress
+) -> tuple[list[Label | None], list[NDArray[np.float32]]]:
     """Bank candidates for every scenario, wave by wave; the first success in bank order wins.
 
     Returns the labels found and, for the rest, the actions of the candidate that came
@@ -210,14 +218,17 @@ def _run_bank(scenarios: list[dict[str, Any]], config: dict[str, Any], threads: 
                 wins = rows[r.success[rows]]
                 if wins.size:
                     j = int(wins[0])
-                    found[i] = Label(i, scenarios[i], True, "bank", r.actions[: r.steps[j], j].copy(),
-                                     _digest(r.final_obs[j]))
+                    found[i] = Label(
+                        i, scenarios[i], True, "bank", r.actions[: r.steps[j], j].copy(), _digest(r.final_obs[j])
+                    )
                 else:
                     j = int(rows[np.argmax(score[rows])])
                     if score[j] > best[i][0]:
                         best[i] = (float(score[j]), r.actions[: r.steps[j], j].copy())
-            say(f"bank wave {wave + 1}/{len(manoeuvres.WAVES)}: {min(first + BANK_CHUNK, len(todo))}/{len(todo)} "
-                f"scenarios, {sum(f is not None for f in found)} avoidable so far, {time.perf_counter() - t0:.0f} s")
+            say(
+                f"bank wave {wave + 1}/{len(manoeuvres.WAVES)}: {min(first + BANK_CHUNK, len(todo))}/{len(todo)} "
+                f"scenarios, {sum(f is not None for f in found)} avoidable so far, {time.perf_counter() - t0:.0f} s"
+            )
     return found, [actions for _, actions in best]
 
 
@@ -241,10 +252,15 @@ def label_scenarios(
         say(f"cem: {len(hard)} scenarios the bank missed")
         means = [cem.initial_mean(starts[i], settings, config) for i in hard]
         results = cem.search(
-            [scenarios[i] for i in hard], means, _obstacle_end([scenarios[i] for i in hard], config), config,
-            settings, threads,
-            progress=lambda it, left: say(f"cem: iteration {it}/{settings.iterations}, {left} still open, "
-                                          f"{time.perf_counter() - t0:.0f} s"),
+            [scenarios[i] for i in hard],
+            means,
+            _obstacle_end([scenarios[i] for i in hard], config),
+            config,
+            settings,
+            threads,
+            progress=lambda it, left: say(
+                f"cem: iteration {it}/{settings.iterations}, {left} still open, {time.perf_counter() - t0:.0f} s"
+            ),
         )
         for i, res in zip(hard, results):
             if res.actions is not None:
@@ -252,12 +268,18 @@ def label_scenarios(
     labels = [f or Label(i, scenarios[i], False) for i, f in enumerate(found)]
     _fill_digests(labels, overrides, threads)
     total = time.perf_counter() - t0
-    return Labels(seed, config_digest(config), budget(settings), labels,
-                  {"bank": round(t_bank, 1), "cem": round(total - t_bank, 1), "total": round(total, 1)})
+    return Labels(
+        seed,
+        config_digest(config),
+        budget(settings),
+        labels,
+        {"bank": round(t_bank, 1), "cem": round(total - t_bank, 1), "total": round(total, 1)},
+    )
 
 
-def replay(labels: Sequence[Label], overrides: dict[str, Any] | None = None,
-           threads: int | None = None) -> tuple[NDArray[np.int8], NDArray[np.int32], NDArray[np.float32]]:
+def replay(
+    labels: Sequence[Label], overrides: dict[str, Any] | None = None, threads: int | None = None
+) -> tuple[NDArray[np.int8], NDArray[np.int32], NDArray[np.float32]]:
     """Plays each label's actions open-loop on a fresh env of its scenario.
 
     Returns each replay's first outcome, its step and the observation it reached.
@@ -295,15 +317,20 @@ def _fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads
 
 
 def label_test_scenarios(
-    episodes: int, seed: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None,
-    threads: int | None = None, say: Progress | None = None, use_cache: bool = True,
+    episodes: int,
+    seed: int,
+    overrides: dict[str, Any] | None = None,
+    cem_settings: cem.CemSettings | None = None,
+    threads: int | None = None,
+    say: Progress | None = None,
+    use_cache: bool = True,
 ) -> tuple[Labels, Path]:
     """The labels of ``qcsac.evaluate --episodes N --seed S``'s scenarios, from the cache or computed and cached."""
     settings = cem_settings or cem.CemSettings()
     path = cache_path(full_config(overrides), seed, episodes, settings)
     if use_cache and path.is_file():
         return load_labels(path), path
-    labels = label_scenarios(test_scenarios(episodes, seed, overrides), overrides, seed, settings, threads, say)
+    labels = label_scenarios(evaluation_scenarios(episodes, seed, overrides), overrides, seed, settings, threads, say)
     labels.save(path)
     return labels, path
 

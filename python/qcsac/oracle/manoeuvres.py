@@ -55,9 +55,7 @@ def bank(scenario: dict[str, Any], lanes: int, starts: tuple[float, ...] = START
     ]
 
 
-def controller(
-    manoeuvres: list[Manoeuvre], ego_lanes: NDArray[np.int64], config: dict[str, Any]
-) -> Controller:
+def controller(manoeuvres: list[Manoeuvre], ego_lanes: NDArray[np.int64], config: dict[str, Any]) -> Controller:
     """The vectorised controller playing ``manoeuvres[i]`` in row i (ego in ``ego_lanes[i]``)."""
     steering = Steering.of(config)
     dt = float(config["timing"]["control_dt"])

@@ -44,7 +44,8 @@ class Rollouts:
     @property
     def success(self) -> NDArray[np.bool_]:
         """(N,) the candidates that succeeded."""
-        return self.outcome == Outcome.SUCCESS
+        won: NDArray[np.bool_] = self.outcome == Outcome.SUCCESS
+        return won
 
 
 def roll_out(

@@ -44,7 +44,8 @@ class Steering:
 
 def sliding(obs: NDArray[np.float32]) -> NDArray[np.bool_]:
     """Rows whose side slip or yaw rate is beyond a caught car's."""
-    return (np.abs(obs[:, SIDE_SLIP]) > np.radians(2.0)) | (np.abs(obs[:, YAW_RATE]) > 0.15)
+    slide: NDArray[np.bool_] = (np.abs(obs[:, SIDE_SLIP]) > np.radians(2.0)) | (np.abs(obs[:, YAW_RATE]) > 0.15)
+    return slide
 
 
 def counter_steer(

@@ -1,0 +1,72 @@
+"""What every command line here shares: one-line errors and exit status 2 for user mistakes.
+
+``run(main, argv)`` calls ``main`` and turns the mistakes a user can make — a bad
+argument, an unknown or invalid setting, a missing or corrupt file, a missing optional
+package — into ``prog: error: <one line>`` on stderr and exit status 2, and Ctrl-C into
+``prog: interrupted`` and 130. ``--debug`` (anywhere on the line) shows the traceback
+instead. ``Parser`` is an ``argparse.ArgumentParser`` whose own errors are one line too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from typing import Any, NoReturn
+
+from qcsac.extras import MissingExtraError
+
+USAGE_ERROR = 2
+INTERRUPTED = 130
+
+DEBUG_FLAG = "--debug"
+
+
+class UsageError(Exception):
+    """A mistake in what the user asked for; the message is the line to print."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser that reports a mistake in one line and accepts ``--debug``."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.add_argument(DEBUG_FLAG, action="store_true", help="show the full traceback on an error")
+
+    def error(self, message: str) -> NoReturn:
+        """``prog: error: message (see --help)`` and exit status 2."""
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def json_object(text: str) -> dict[str, Any]:
+    """An argparse type: a JSON object (``--config '{"road": {"friction": 1.0}}'``)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"not JSON ({err.msg} at character {err.pos}): {text!r}") from err
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
+
+
+def run(main: Callable[[list[str] | None], int], argv: list[str] | None, prog: str) -> int:
+    """``main(argv)``'s status, with user mistakes and Ctrl-C reported in one line."""
+    args = sys.argv[1:] if argv is None else argv
+    if DEBUG_FLAG in args:
+        return main(argv)
+    try:
+        return main(argv)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    except (UsageError, MissingExtraError, FileNotFoundError, FileExistsError, ValueError, TypeError) as err:
+        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr)
+        return USAGE_ERROR
+
+
+def _one_line(err: BaseException) -> str:
+    text = " ".join(str(err).split())
+    if isinstance(err, FileNotFoundError) and err.filename is not None and str(err.filename) not in text:
+        text = f"{text}: {err.filename}"
+    return text or type(err).__name__

@@ -1,0 +1,130 @@
+"""``BatchVecEnv``: Stable-Baselines3's ``VecEnv`` over one ``BatchSim`` (needs stable-baselines3).
+
+SB3's own ``DummyVecEnv`` would step N gymnasium envs one after another in Python; this
+steps them together in Rust. It follows SB3's conventions: ``step_wait`` returns
+(obs, rewards, dones, infos) with ``dones = terminated | truncated``, an ended env is
+already reset (its next episode's first observation is in ``obs``), and its info holds
+``terminal_observation`` (the observation it ended in) and ``TimeLimit.truncated``
+(True for a timeout), so off-policy learners bootstrap through timeouts correctly.
+Every info also carries ``outcome`` (a ``qcsac.sim.Outcome`` label).
+
+    from stable_baselines3 import SAC
+    from qcsac.envs.sb3 import BatchVecEnv
+    model = SAC("MlpPolicy", BatchVecEnv(16, seed=0)).learn(100_000)
+
+``seed(s)`` (or ``seed=`` here) seeds the next reset: env i draws its scenarios from
+(s, i), as everywhere in this package (not from s + i, SB3's habit for separate envs).
+Wrap it in ``VecMonitor`` for episode returns and lengths in ``infos[i]["episode"]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from qcsac.drawing import Hud, draw_scene
+from qcsac.envs.spaces import action_space, observation_space
+from qcsac.sim import BatchSim, Outcome
+
+_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
+
+
+class BatchVecEnv(VecEnv):
+    """``num_envs`` benchmark envs as one SB3 ``VecEnv``; ``config`` holds simulator overrides."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        seed: int | None = None,
+        config: dict[str, Any] | None = None,
+        threads: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.sim = BatchSim(num_envs, seed=seed, config=config, threads=threads)
+        self.render_mode = render_mode
+        self._actions = np.zeros((num_envs, self.sim.action_size), dtype=np.float32)
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        super().__init__(num_envs, observation_space(self.sim), action_space())
+        if seed is not None:
+            self._seeds = [seed] * num_envs
+
+    def reset(self) -> NDArray[np.float32]:
+        """Resets every env (seeded by the last ``seed`` call, if any) and returns the observations."""
+        seed = self._seeds[0]
+        obs = self.sim.reset(seed=seed)
+        self._reset_seeds()
+        self._steps[:] = 0
+        self._actions[:] = 0.0
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Seeds the next reset; env i draws from (seed, i)."""
+        self._seeds = [seed] * self.num_envs
+        return self._seeds
+
+    def step_async(self, actions: NDArray[Any]) -> None:
+        """Stores the actions for ``step_wait``, cast to float32 and shaped (num_envs, 2)."""
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Steps every env; ended envs are reset at once (their last observation in ``terminal_observation``)."""
+        obs, reward, terminated, truncated, info = self.sim.step(self._actions)
+        done = terminated | truncated
+        self._steps = np.where(done, 0, self._steps + 1)
+        outcomes = info["outcome"]
+        infos: list[dict[str, Any]] = [{"outcome": _OUTCOME_LABELS[o]} for o in outcomes.tolist()]
+        for i in np.flatnonzero(done):
+            infos[i]["terminal_observation"] = info["final_obs"][i]
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        return obs, reward, done, infos
+
+    def close(self) -> None:
+        """Nothing to release: the batch lives in this process."""
+
+    def get_images(self) -> Sequence[NDArray[np.uint8] | None]:
+        """Each env's current frame, with its HUD."""
+        if self.render_mode != "rgb_array":
+            return [None] * self.num_envs
+        return [
+            draw_scene(
+                self.sim.scene(i),
+                hud=Hud.from_vehicle(self.sim.vehicle(i), step=int(self._steps[i]), action=self._actions[i]),
+            )
+            for i in range(self.num_envs)
+        ]
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attribute of this env (one batch serves every index)."""
+        return [getattr(self, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Sets the attribute on this env (shared by every index)."""
+        setattr(self, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        """Calls a method of this env once per index."""
+        return [getattr(self, method_name)(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper[Any, Any, Any, Any]], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """No env here is a wrapped gymnasium env."""
+        return [False for _ in self._get_indices(indices)]
+
+    def _get_indices(self, indices: VecEnvIndices) -> Iterable[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return indices

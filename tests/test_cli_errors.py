@@ -1,0 +1,114 @@
+"""A user's mistake on the command line is one line on stderr and exit status 2, with nothing
+written to disk; ``--debug`` shows the traceback instead; Ctrl-C is one line and 130."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from qcsac import _cli, render
+from qcsac.demos import __main__ as demos_cli
+from qcsac.extras import MissingExtraError
+
+
+def one_line_error(capsys: pytest.CaptureFixture[str], status: int | None, prog: str, *words: str) -> None:
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.count("\n") == 1 and err.startswith(f"{prog}: error: "), err
+    for word in words:
+        assert word in err
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--config", '{"road": {"frction": 1.0}}'], ["road.frction"]),
+        (["--config", "{road"], ["not JSON"]),
+        (["--policy", "runs/nowhere"], ["runs/nowhere", "no such file"]),
+        (["--out", "{tmp}/x.avi"], [".gif or .mp4"]),
+        (["--scenario", '{"ego_lane": 9}'], ["ego_lane"]),
+        (["--episodes", "0", "--out-dir", "{tmp}/v"], ["--episodes"]),
+    ],
+)
+def test_render_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], words: list[str]) -> None:
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    if "--out" not in argv and "--out-dir" not in argv:
+        argv += ["--out", str(tmp_path / "out" / "e.gif")]
+    status = exit_status(lambda: render.cli(argv))
+    one_line_error(capsys, status, render.PROG, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+def exit_status(call: Callable[[], int]) -> int | None:
+    try:
+        return call()
+    except SystemExit as stop:
+        return stop.code if isinstance(stop.code, int) else None
+
+
+def test_missing_optional_package(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def missing(module: str, extra: str, purpose: str) -> None:
+        raise MissingExtraError(f"{purpose} needs {module}: pip install 'qcsac[{extra}]'")
+
+    monkeypatch.setattr("qcsac.video.require", missing)
+    status = render.cli(["--out", str(tmp_path / "e.mp4")])
+    one_line_error(capsys, status, render.PROG, "qcsac[video]")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--set", "bravery=1"], ["unknown demonstrator settings"]),
+        (["--set", "gain_bias"], ["NAME=VALUE"]),
+        (["--config", '{"road": {"lanes": 1}}'], ["road.lanes"]),
+        (["--out", "{tmp}/d.txt"], [".npz"]),
+    ],
+)
+def test_demos_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], words: list[str]) -> None:
+    argv = ["--episodes", "1", *(a.replace("{tmp}", str(tmp_path)) for a in args)]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "sub" / "d.npz")]
+    status = exit_status(lambda: demos_cli.cli(argv))
+    one_line_error(capsys, status, demos_cli.PROG, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_interrupt_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    def interrupted(argv: list[str] | None) -> int:
+        raise KeyboardInterrupt
+
+    assert _cli.run(interrupted, [], "prog") == 130
+    assert capsys.readouterr().err == "prog: interrupted\n"
+
+
+def test_debug_shows_the_traceback() -> None:
+    def broken(argv: list[str] | None) -> int:
+        raise ValueError("bad")
+
+    assert _cli.run(broken, ["x"], "prog") == 2
+    with pytest.raises(ValueError, match="bad"):
+        _cli.run(broken, ["--debug"], "prog")
+
+
+def test_module_run_prints_no_traceback(tmp_path: Path) -> None:
+    command = [
+        sys.executable,
+        "-m",
+        "qcsac.render",
+        "--config",
+        '{"road": {"frction": 1}}',
+        "--out",
+        str(tmp_path / "e.gif"),
+    ]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "road.frction" in done.stderr and "Traceback" not in done.stderr
+    debug = subprocess.run([*command, "--debug"], capture_output=True, text=True, check=False)
+    assert "Traceback" in debug.stderr

@@ -1,0 +1,174 @@
+"""The avoidability oracle: its labels are the evaluated scenarios, each ``avoidable``
+label's actions replay to success bit for bit in the evaluation's own env, an
+impossible scenario is not found, labels are cached, and evaluation splits failures
+by them."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_batch, evaluation_scenarios, split_by_avoidability
+from qcsac.oracle import manoeuvres
+from qcsac.oracle.cem import CemSettings
+from qcsac.oracle.labels import Labels, label_scenarios, label_test_scenarios, load_labels, replay
+from qcsac.oracle.rollout import roll_out
+from qcsac.sim import Outcome, default_config
+
+EPISODES = 6
+SMALL_CEM = CemSettings(candidates=8, iterations=2)
+
+
+@pytest.fixture(scope="module")
+def labels() -> Labels:
+    return label_scenarios(evaluation_scenarios(EPISODES, 0), seed=0, cem_settings=SMALL_CEM, threads=1)
+
+
+def test_labels_are_the_evaluated_scenarios(labels: Labels) -> None:
+    assert [label.scenario for label in labels.labels] == evaluation_scenarios(EPISODES, 0)
+    assert [label.episode for label in labels.labels] == list(range(EPISODES))
+    assert labels.avoidable.any(), "some of six default scenarios are avoidable"
+
+
+def test_each_found_sequence_succeeds_bit_for_bit_in_the_evaluation_env(labels: Labels) -> None:
+    # The evaluation's batch plays test episode k in env k, unpinned: the labels' actions
+    # must give the same success there, on the same step, reaching the same observation.
+    sim, _ = evaluation_batch(EPISODES, EVAL_SEED_BASE + 0)
+    found = [label for label in labels.labels if label.avoidable]
+    length = max(len(label.actions) for label in found if label.actions is not None)
+    plan = np.zeros((length, EPISODES, 2), dtype=np.float32)
+    for label in found:
+        assert label.actions is not None
+        plan[: len(label.actions), label.episode] = label.actions
+    outcome = np.zeros(EPISODES, dtype=np.int8)
+    final = np.zeros((EPISODES, sim.observation_size), dtype=np.float32)
+    step = np.zeros(EPISODES, dtype=np.int64)
+    for t in range(length):
+        _, _, _, _, info = sim.step(plan[t])
+        ended = (info["outcome"] != 0) & (outcome == 0)
+        outcome[ended], final[ended], step[ended] = info["outcome"][ended], info["final_obs"][ended], t + 1
+    for label in found:
+        assert label.actions is not None
+        k = label.episode
+        assert outcome[k] == Outcome.SUCCESS and step[k] == len(label.actions)
+        assert hashlib.sha256(final[k].tobytes()).hexdigest() == label.final_obs_sha256
+
+
+def test_replay_of_a_label_file_round_trip(labels: Labels, tmp_path: Path) -> None:
+    path = tmp_path / "labels.json"
+    labels.save(path)
+    again = load_labels(path)
+    assert again.avoidable.tolist() == labels.avoidable.tolist()
+    found = [label for label in again.labels if label.avoidable]
+    outcome, steps, _ = replay(found, threads=1)
+    assert (outcome == Outcome.SUCCESS).all()
+    assert steps.tolist() == [len(label.actions) for label in found if label.actions is not None]
+
+
+def test_an_obstacle_at_the_plate_is_not_found_and_an_easy_one_is_avoidable() -> None:
+    impossible = {"kick_impulse": 1400.0, "obstacles": [{"distance": 0.5, "lane": 1}], "ego_lane": 1}
+    easy = {"kick_impulse": 0.0, "obstacles": [{"distance": 40.0, "lane": 1}], "ego_lane": 1}
+    result = label_scenarios([impossible, easy], cem_settings=CemSettings(candidates=4, iterations=1), threads=1)
+    assert result.avoidable.tolist() == [False, True]
+    assert result.labels[1].method == "bank"
+    assert result.summary()["not_found"] == 1
+
+
+def test_a_bank_manoeuvre_changes_to_its_target_lane() -> None:
+    config = default_config()
+    pin = {"kick_impulse": 0.0, "obstacles": [], "ego_lane": 1}
+    plan = [manoeuvres.Manoeuvre(lane, 0.0, 0.04, 0.0, 0.0) for lane in (0, 2)]
+    r = roll_out([pin, pin], manoeuvres.controller(plan, np.array([1, 1]), config), 80, threads=1)
+    # Lane 0 is to the right (d < 0), lane 2 to the left, 3.5 m from the start; after 4 s
+    # the car holds the new lane's centre.
+    assert r.d_end[0] == pytest.approx(-3.5, abs=0.3) and r.d_end[1] == pytest.approx(3.5, abs=0.3)
+    assert (r.outcome == Outcome.SUCCESS).all() or (r.outcome == Outcome.RUNNING).all()
+
+
+def test_labels_are_cached_by_config_seed_and_count(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("QCSAC_CACHE", str(tmp_path))
+    first, path = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1)
+    assert path.parent == tmp_path and path.is_file()
+    stamp = path.stat().st_mtime_ns
+    second, again = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1)
+    assert again == path and path.stat().st_mtime_ns == stamp
+    assert second.avoidable.tolist() == first.avoidable.tolist()
+    _, other = label_test_scenarios(2, 1, cem_settings=SMALL_CEM, threads=1)
+    assert other != path
+
+
+def test_split_by_avoidability_counts_by_hand() -> None:
+    outcomes = [Outcome.SUCCESS, Outcome.COLLISION, Outcome.COLLISION, Outcome.SPIN, Outcome.SUCCESS]
+    avoidable = np.array([True, True, False, False, False])
+    split = split_by_avoidability(outcomes, avoidable)
+    assert split["avoidable"] == 2
+    assert split["success_among_avoidable"] == 0.5
+    assert split["success_on_not_found"] == 1
+    assert split["failures"]["collision"] == {"avoidable": 1, "not_found": 1}
+    assert split["failures"]["spin"] == {"avoidable": 0, "not_found": 1}
+    assert split["failures"]["stalled"] == {"avoidable": 0, "not_found": 0}
+
+
+def _run(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, timeout=240, check=False, env=os.environ | env
+    )
+
+
+def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
+    env = {"QCSAC_CACHE": str(tmp_path / "cache")}
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return _run(env, *args)
+
+    summary = tmp_path / "oracle.json"
+    r = run(
+        "-m",
+        "qcsac.oracle",
+        "--episodes",
+        "3",
+        "--seed",
+        "0",
+        "--cem-candidates",
+        "4",
+        "--cem-iterations",
+        "1",
+        "--threads",
+        "1",
+        "--json",
+        str(summary),
+        "--out",
+        str(tmp_path / "l.json"),
+    )
+    assert r.returncode == 0, r.stderr
+    s = json.loads(summary.read_text())
+    assert s["episodes"] == 3 and s["avoidable"] + s["not_found"] == 3
+    policy = Path(__file__).resolve().parents[1] / "results" / "v0" / "first-run" / "qcsac-0"
+    out = tmp_path / "eval.json"
+    r = run(
+        "-m",
+        "qcsac.evaluate",
+        str(policy),
+        "--episodes",
+        "3",
+        "--seed",
+        "0",
+        "--oracle",
+        str(tmp_path / "l.json"),
+        "--json",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    e = json.loads(out.read_text())
+    assert e["oracle"]["avoidable"] == s["avoidable"]
+    assert sum(v["avoidable"] + v["not_found"] for v in e["oracle"]["failures"].values()) == e["fail"]
+    # Labels of other scenarios are refused in one line.
+    r = run("-m", "qcsac.evaluate", str(policy), "--episodes", "3", "--seed", "1", "--oracle", str(tmp_path / "l.json"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "other scenarios" in r.stderr

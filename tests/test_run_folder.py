@@ -1,0 +1,228 @@
+"""A run folder never loses or mixes data, and ``train`` explains every user mistake.
+
+- ``--out`` onto an existing run refuses (naming ``--resume`` and ``--force``); ``--force``
+  replaces it whole.
+- ``--resume`` keeps the saved target and settings; a conflicting flag is an error naming it.
+- A resume removes stale temporary files, falls back to the previous checkpoint when the
+  latest is unreadable (saying so), and TensorBoard drops the events after the checkpoint.
+- Ctrl-C and SIGTERM write a checkpoint and exit with code 2.
+- config.json records the git revision, a dirty flag and sha256 digests of the simulator
+  config and the demo set.
+- Without a terminal, a status line every ``--status-every`` episodes and each held-out
+  evaluation appear on stderr.
+- ``--help`` documents every setting with its default, from the settings' own docstrings.
+- Mistakes are one line on stderr, exit code 2, nothing written (``--debug``: the traceback).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import torch
+
+from qcsac import demos
+from qcsac.learn import checkpoint
+from qcsac.learn.settings import TrainSettings, field_docs
+from qcsac.learn.trainer import Trainer
+from qcsac.sim import BatchSim
+from qcsac.train import build_parser
+from qcsac.train import main as train_main
+
+TINY = ["--hidden", "16", "--batch-size", "16", "--demo-batch-size", "16", "--learning-starts", "16",
+        "--eval-every", "0", "--checkpoint-every", "2", "--seed", "2"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def demo_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("demos") / "demos.npz"
+    demos.save(path, demos.generate(episodes=4, seed=0))
+    return path
+
+
+def rows(run: Path) -> list[dict[str, str]]:
+    with (run / "metrics.csv").open() as f:
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
+
+
+def train(demo_file: Path, out: Path, *flags: str) -> int:
+    return train_main(["--demos", str(demo_file), "--out", str(out), *TINY, *flags])
+
+
+def test_out_onto_an_existing_run_refuses_and_force_replaces_it(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert train(demo_file, out, "--episodes", "2") == 0
+    before = (out / "metrics.csv").read_text()
+    capsys.readouterr()
+    assert train(demo_file, out, "--episodes", "3") == 2
+    err = capsys.readouterr().err
+    assert "--resume" in err and "--force" in err and len(err.strip().splitlines()) == 1
+    assert (out / "metrics.csv").read_text() == before
+    (out / "tb" / "stale.marker").write_text("")
+    assert train(demo_file, out, "--episodes", "3", "--force") == 0
+    assert len(rows(out)) == 3 and not (out / "tb" / "stale.marker").exists()
+
+
+def stop_after(monkeypatch: pytest.MonkeyPatch, iterations: int) -> None:
+    """Makes the next run act as if Ctrl-C came after ``iterations`` loop iterations."""
+    original = Trainer._iteration
+    calls = {"n": 0}
+
+    def iteration(self: Trainer, start: float) -> list[dict[str, Any]]:
+        calls["n"] += 1
+        if calls["n"] == iterations:
+            self.stop_signal = "SIGINT"
+        return original(self, start)
+
+    monkeypatch.setattr(Trainer, "_iteration", iteration)
+
+
+def test_resume_keeps_the_target_and_rejects_conflicting_flags(
+    demo_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    stop_after(monkeypatch, 60)
+    assert train(demo_file, out, "--episodes", "5") == 2
+    assert "SIGINT: stopped at episode" in capsys.readouterr().err
+    monkeypatch.undo()
+    stopped = rows(out)
+    assert 0 < len(stopped) < 5
+    assert train_main(["--resume", str(out), "--seed", "9", "--hidden", "64", "--status-every", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "seed (saved 2, given 9)" in err and "hidden (saved 16, given 64)" in err and "status-every" not in err
+    assert rows(out) == stopped
+    assert train_main(["--resume", str(out)]) == 0
+    assert len(rows(out)) == 5, "the saved target of 5 episodes holds"
+    assert train_main(["--resume", str(out), "--episodes", "6"]) == 0
+    assert len(rows(out)) == 6
+    config = json.loads((out / "config.json").read_text())
+    assert config["settings"]["episodes"] == 6 and [r["episode"] for r in config["resumes"]] == [len(stopped), 5]
+
+
+def scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # type: ignore[import-untyped]
+
+    acc = EventAccumulator(str(tb))
+    acc.Reload()
+    return [(e.step, e.value) for e in acc.Scalars(tag)]
+
+
+def test_corrupt_checkpoint_falls_back_stale_files_go_and_tensorboard_is_cut_back(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    straight, split = tmp_path / "straight", tmp_path / "split"
+    assert train(demo_file, straight, "--episodes", "4") == 0
+    assert train(demo_file, split, "--episodes", "3") == 0  # checkpoints at episodes 2 and 3
+    (split / CHECKPOINT_NAME).write_bytes(b"torn write")
+    stale = split / ".checkpoint.pt.x1y2.tmp"
+    stale.write_bytes(b"\0" * 1000)
+    capsys.readouterr()
+    assert train_main(["--resume", str(split), "--episodes", "4"]) == 0
+    assert "previous checkpoint checkpoint.prev.pt (episode 2)" in capsys.readouterr().err
+    assert not stale.exists()
+    assert rows(split) == rows(straight)
+    # Episode 3 was logged twice; the purge keeps only the resumed run's events.
+    logged = scalars(split / "tb", "train/return")
+    assert [step for step, _ in logged] == [1, 2, 3, 4]
+    assert logged == scalars(straight / "tb", "train/return")
+
+
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_writes_a_checkpoint_and_exits_2(sig: signal.Signals, demo_file: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "qcsac.train", "--demos", str(demo_file), "--out", str(out), *TINY,
+           "--episodes", "100000", "--checkpoint-every", "1000"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not ((out / "metrics.csv").exists() and len(rows(out)) >= 2) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert f"{sig.name}: stopped at episode" in err and "Traceback" not in err
+    saved = checkpoint.load(out / CHECKPOINT_NAME)
+    assert saved["counters"]["episodes"] == len(rows(out)) >= 2
+
+
+def test_config_json_records_provenance(demo_file: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert train(demo_file, out, "--episodes", "1", "--config", '{"road": {"friction": 0.6}}') == 0
+    config = json.loads((out / "config.json").read_text())
+    versions, digests = config["versions"], config["digests"]
+    assert len(versions["git_revision"]) == 40 or versions["git_revision"] == "unknown"
+    assert versions["git_dirty"] in (True, False, None)
+    sim_config = BatchSim(1, seed=0, config={"road": {"friction": 0.6}}).config()
+    canonical = json.dumps(sim_config, sort_keys=True, separators=(",", ":"))
+    assert digests["sim_config_sha256"] == hashlib.sha256(canonical.encode()).hexdigest()
+    assert digests["demo_set_sha256"] == hashlib.sha256(demo_file.read_bytes()).hexdigest()
+
+
+def test_status_lines_without_a_terminal(demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    flags = ["--episodes", "4", "--status-every", "2", "--eval-every", "2", "--eval-episodes", "2"]
+    assert train(demo_file, out, *flags) == 0
+    err = capsys.readouterr().err.splitlines()
+    status = [line for line in err if line.startswith("episode ") and "steps/s" in line]
+    assert [line.split(" |")[0] for line in status] == ["episode 2/4", "episode 4/4"]
+    assert "held-out success" in status[-1]
+    assert sum("held-out success" in line and "scenarios" in line for line in err) == 2
+
+
+def test_help_documents_every_setting_with_its_default(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    defaults = TrainSettings()
+    for name, doc in field_docs().items():
+        doc = doc.replace("``", "")
+        assert f"--{name.replace('_', '-')}" in text
+        assert doc in text, name
+        if name not in ("qnfd", "sddu", "demos"):
+            assert f"{doc} (default: {json.dumps(getattr(defaults, name))})" in text, name
+    assert "SPEC" not in text
+
+
+def corrupt_demos(tmp_path: Path) -> Path:
+    path = tmp_path / "corrupt.npz"
+    path.write_bytes(b"not an archive")
+    return path
+
+
+MISTAKES = {
+    "config key typo": (["--config", '{"road": {"frictoin": 1.0}}'], "unknown setting `road.frictoin`"),
+    "missing demos": (["--demos", "/nonexistent/demos.npz"], "no demonstration file"),
+    "sac with demos": (["--method", "sac", "--demos", "x.npz"], "--demos has no effect on sac"),
+    "bad setting": (["--gamma", "1.5"], "gamma must be in (0, 1)"),
+    "cuda without GPU": (["--device", "cuda"], "no CUDA GPU"),
+}
+
+
+@pytest.mark.parametrize("mistake", [*MISTAKES, "corrupt demos"])
+def test_mistakes_are_one_line_exit_2_and_write_nothing(
+    mistake: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    if mistake == "cuda without GPU" and torch.cuda.is_available():
+        pytest.skip("this machine has a GPU")
+    flags, expected = MISTAKES.get(mistake, (["--demos", str(corrupt_demos(tmp_path))], "corrupt.npz"))
+    out = tmp_path / "run"
+    assert train_main([*flags, "--out", str(out), *TINY]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()
+    assert train_main([*flags, "--out", str(out), *TINY, "--debug"]) == 2
+    assert "Traceback" in capsys.readouterr().err
