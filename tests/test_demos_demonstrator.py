@@ -90,9 +90,13 @@ def test_competent_switches_every_imperfection_off() -> None:
     assert not (draw.wrong_way or draw.panic or draw.wrong_lane or draw.fixated or draw.lane_shift)
 
 
-def test_competent_driver_succeeds() -> None:
-    data = generate(40, seed=3, settings=DemonstratorSettings().competent())
-    assert data.success_rate >= 0.9, data.summary()
+def test_competent_driver_succeeds_far_more_often_than_the_default() -> None:
+    # On benchmark v1 the competent driver succeeds in 57.7% of 1,000 episodes (seed 0;
+    # docs/demonstrations.md), the default in 10-17%: the imperfections are what fails.
+    competent = generate(40, seed=3, settings=DemonstratorSettings().competent())
+    default = generate(40, seed=3)
+    assert competent.success_rate >= 0.5, competent.summary()
+    assert competent.success_rate >= default.success_rate + 0.3, (competent.summary(), default.summary())
 
 
 def test_raising_one_probability_keeps_the_other_draws() -> None:

@@ -141,10 +141,10 @@ def test_bcsac_actor_loss_adds_minus_lambda_log_prob(monkeypatch: pytest.MonkeyP
     def capture(learner: Learner, lam: float) -> None:
         original = Learner._step
 
-        def step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+        def step(optimizer: torch.optim.Optimizer, loss: torch.Tensor, network: object = None) -> None:
             if optimizer is learner.actor_optim:
                 seen[str(lam)] = loss.detach()
-            original(optimizer, loss)
+            original(optimizer, loss, network)  # type: ignore[arg-type]
 
         monkeypatch.setattr(learner, "_step", step)
 

@@ -23,6 +23,8 @@ from qcsac.oracle.rollout import roll_out
 from qcsac.sim import Outcome, default_config
 
 EPISODES = 6
+POLICY = Path(__file__).resolve().parents[1] / "results" / "v0" / "first-run" / "qcsac-0"
+"""A committed policy (what it scores does not matter here, only that it is a policy)."""
 SMALL_CEM = CemSettings(candidates=8, iterations=2)
 
 
@@ -150,25 +152,44 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     s = json.loads(summary.read_text())
     assert s["episodes"] == 3 and s["avoidable"] + s["not_found"] == 3
-    policy = Path(__file__).resolve().parents[1] / "results" / "v0" / "first-run" / "qcsac-0"
+    policy = POLICY
     out = tmp_path / "eval.json"
-    r = run(
-        "-m",
-        "qcsac.evaluate",
-        str(policy),
-        "--episodes",
-        "3",
-        "--seed",
-        "0",
-        "--oracle",
-        str(tmp_path / "l.json"),
-        "--json",
-        str(out),
-    )
+    evaluate = ["-m", "qcsac.evaluate", str(policy), "--episodes", "3"]
+    r = run(*evaluate, "--seed", "0", "--oracle", str(tmp_path / "l.json"), "--json", str(out))
     assert r.returncode == 0, r.stderr
     e = json.loads(out.read_text())
     assert e["oracle"]["avoidable"] == s["avoidable"]
     assert sum(v["avoidable"] + v["not_found"] for v in e["oracle"]["failures"].values()) == e["fail"]
     # Labels of other scenarios are refused in one line.
-    r = run("-m", "qcsac.evaluate", str(policy), "--episodes", "3", "--seed", "1", "--oracle", str(tmp_path / "l.json"))
+    r = run(*evaluate, "--seed", "1", "--oracle", str(tmp_path / "l.json"))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "other scenarios" in r.stderr
+
+
+def test_evaluate_videos_show_the_evaluated_episodes(tmp_path: Path) -> None:
+    policy = POLICY
+    out, videos = tmp_path / "eval.json", tmp_path / "videos"
+    evaluate = ["-m", "qcsac.evaluate", str(policy), "--episodes", "3", "--video", str(videos)]
+    r = _run(
+        {},
+        *evaluate,
+        "--seed",
+        "0",
+        "--no-oracle",
+        "--video-episodes",
+        "2",
+        "--video-format",
+        "gif",
+        "--json",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    e = json.loads(out.read_text())
+    assert len(e["episode_outcomes"]) == 3
+    names = sorted(p.name for p in videos.iterdir())
+    assert len(names) == 2
+    for name in names:
+        _, k, outcome = name.removesuffix(".gif").split("-")
+        assert e["episode_outcomes"][int(k)] == outcome
+    # A folder with videos in it is never written over.
+    r = _run({}, *evaluate)
+    assert r.returncode == 2 and "not empty" in r.stderr

@@ -95,25 +95,16 @@ def test_extras() -> None:
 def test_console_scripts() -> None:
     scripts = PYPROJECT["project"]["scripts"]
     assert set(scripts) == {
-        f"qcsac-{n}" for n in ("train", "evaluate", "demos", "render", "rollout", "bench", "drive", "oracle")
+        f"qcsac-{n}" for n in ("train", "evaluate", "demos", "render", "rollout", "bench", "drive", "oracle", "sweep")
     }
-    assert scripts["qcsac-oracle"] == "qcsac.oracle:main"
     for name, target in scripts.items():
         module, _, function = target.partition(":")
-        if name == "qcsac-oracle":
-            continue  # qcsac.oracle is being written elsewhere; its entry point is declared ahead of it
         if name == "qcsac-drive" and importlib.util.find_spec("pygame") is None:
             continue
         assert callable(getattr(importlib.import_module(module), function)), name
 
 
-def test_owned_modules_stand_alone() -> None:
-    """No docstring sends the reader to a document outside the package."""
-    files = [
-        "render.py", "drawing.py", "video.py", "policy.py", "policies.py", "drive.py", "__init__.py",
-        "_cli.py", "extras.py", "bench.py", "envs/__init__.py", "envs/single.py", "envs/vector.py",
-        "envs/spaces.py", "envs/sb3.py", "envs/options.py", "demos/minari_export.py", "demos/__main__.py",
-        "demos/storage.py",
-    ]  # fmt: skip
-    for name in files:
-        assert "SPEC" not in (ROOT / "python" / "qcsac" / name).read_text(), name
+def test_modules_stand_alone() -> None:
+    """No module sends the reader to a document outside the project."""
+    for path in sorted((ROOT / "python" / "qcsac").rglob("*.py")):
+        assert "SPEC" not in path.read_text(), path

@@ -133,7 +133,8 @@ def test_evaluate_cli_writes_the_table_row(demo_file: Path, tmp_path: Path, caps
     summary = tmp_path / "eval.json"
     assert evaluate_main([str(out), "--episodes", "20", "--seed", "3", "--json", str(summary)]) == 0
     result = json.loads(summary.read_text())
-    assert set(result) == {"episodes", "success", "fail", "success_rate", "outcomes"}
+    assert {"episodes", "success", "fail", "success_rate", "outcomes"} <= set(result)
+    assert len(result["episode_outcomes"]) == result["episodes"]
     assert result["episodes"] == 20 and result["success"] + result["fail"] == 20
     assert sum(result["outcomes"].values()) == 20
     assert "success rate" in capsys.readouterr().out

@@ -104,6 +104,8 @@ def _main(argv: list[str] | None = None) -> int:
     labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
     outcomes = run_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config)
     summary = summarize(outcomes)
+    # Per-episode outcomes, so runs on the same scenarios can be compared pair by pair.
+    summary["episode_outcomes"] = [x.label for x in outcomes]
     o = summary["outcomes"]
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
     print(f"| {'policy':<24} | success rate | success | fail | " + " | ".join(failures) + " |")

@@ -5,7 +5,13 @@
 //! sub-step, and libm's calls were 60% of the simulator's time. Being plain IEEE
 //! arithmetic, these also give the same bits on every platform and libm version,
 //! which makes seeded results reproducible across machines.
+//!
+//! [`atan`] and [`sin_cos`] are the reference. `atan_lanes` and `sin_cos_lanes`
+//! evaluate eight arguments at once in vector lanes ([`crate::simd`]) with, lane by
+//! lane, the same operations in the same order (less one step that is exact, see
+//! `horner_lanes`), so they return the same bits.
 
+use crate::simd::Lanes;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 /// tan(3π/8).
@@ -77,6 +83,39 @@ pub fn atan(x: f64) -> f64 {
     (base + (t * p + t + low)).copysign(x)
 }
 
+/// [`horner`] in lanes, for finite `x`. With lead 0 the first step 0·x + c₀ is c₀
+/// exactly (0·x is ±0 for finite x, and c₀ ≠ 0), so it starts from c₀: one multiply
+/// and add fewer on the dependency chain, the same bits. Every caller's x is the
+/// square of a reduced argument, finite (or NaN, which the result is anyway).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[inline(always)]
+fn horner_lanes<V: Lanes>(lead: f64, x: V, c: &[f64]) -> V {
+    match c.split_first() {
+        Some((&first, rest)) if lead == 0.0 => rest.iter().fold(V::splat(first), |acc, &k| acc * x + V::splat(k)),
+        _ => c.iter().fold(V::splat(lead), |acc, &k| acc * x + V::splat(k)),
+    }
+}
+
+/// [`atan`] of eight arguments: the branches become selects between values each
+/// computed as the scalar branch computes it.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[inline(always)]
+pub(crate) fn atan_lanes<V: Lanes>(x: V) -> V {
+    let a = x.abs();
+    let big = a.gt(V::splat(TAN_3PI_8));
+    let mid = a.gt(V::splat(0.66));
+    let one = V::splat(1.0);
+    let pick = |b: V, m: V, small: V| V::select(big, b, V::select(mid, m, small));
+    let num = pick(V::splat(-1.0), a - one, a);
+    let den = pick(a, a + one, one);
+    let base = pick(V::splat(FRAC_PI_2), V::splat(FRAC_PI_4), V::splat(0.0));
+    let low = pick(V::splat(PIO2_LO), V::splat(0.5 * PIO2_LO), V::splat(0.0));
+    let t = num / den;
+    let z = t * t;
+    let p = z * horner_lanes(0.0, z, &ATAN_P) / horner_lanes(1.0, z, &ATAN_Q);
+    (base + (t * p + t + low)).copysign(x)
+}
+
 const SIN: [f64; 6] = [
     1.589_623_015_765_465_7e-10,
     -2.505_074_776_285_780_7e-8,
@@ -112,6 +151,37 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// Beyond this |x·2/π| the scalar quadrant index would saturate as an i64.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+const QUADRANT_LIMIT: f64 = 9.223_372_036_854_776e18;
+
+/// [`sin_cos`] of eight arguments. The quadrant index stays a float: truncating it
+/// gives the integer the scalar cast gives (plus zero, so that −0 reads +0 as the
+/// integer does), and its remainder by 4 is exact. Lanes out of the i64 range or NaN
+/// go through the scalar code.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[inline(always)]
+pub(crate) fn sin_cos_lanes<V: Lanes>(x: V) -> (V, V) {
+    let q = x * V::splat(1.0 / FRAC_PI_2);
+    let rounded = q + V::splat(0.5).copysign(q);
+    if !V::all(rounded.abs().lt(V::splat(QUADRANT_LIMIT))) {
+        let pairs = x.to_array().map(sin_cos);
+        return (V::from_array(&pairs.map(|p| p.0)), V::from_array(&pairs.map(|p| p.1)));
+    }
+    let jf = rounded.trunc() + V::splat(0.0);
+    let r = (x - jf * V::splat(FRAC_PI_2)) - jf * V::splat(PIO2_LO);
+    let z = r * r;
+    let s = r + r * z * horner_lanes(0.0, z, &SIN);
+    let c = V::splat(1.0) - V::splat(0.5) * z + z * z * horner_lanes(0.0, z, &COS);
+    let quadrant = jf - V::splat(4.0) * (jf * V::splat(0.25)).floor();
+    let is = |k: f64| quadrant.eq(V::splat(k));
+    let odd = V::or(is(1.0), is(3.0));
+    let (sin, cos) = (V::select(odd, c, s), V::select(odd, s, c));
+    // Quadrants 1, 2, 3: (c, −s), (−s, −c), (−c, s).
+    let negate = |m, v: V| V::select(m, -v, v);
+    (negate(V::or(is(2.0), is(3.0)), sin), negate(V::or(is(1.0), is(2.0)), cos))
 }
 
 #[cfg(test)]

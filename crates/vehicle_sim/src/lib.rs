@@ -42,6 +42,7 @@ pub mod rng;
 pub mod road;
 pub mod scenario;
 pub mod sensor;
+pub mod simd;
 pub mod steering;
 pub mod tire;
 pub mod vehicle;

@@ -19,6 +19,7 @@
 //! add energy to the car.
 
 use crate::fastmath::{atan, sin_cos};
+use crate::simd::{detected_simd_level, simd_level, SimdLevel};
 use serde::{Deserialize, Serialize};
 use std::array::from_fn;
 
@@ -210,10 +211,62 @@ fn weight_raw<const N: usize>(b: &[f64; N], c: f64, e: f64, x: &[f64; N]) -> [f6
 /// Tire forces at longitudinal slip `kappa`, slip angle `alpha` [rad], vertical load
 /// `fz` [N] (≥ 0) and road friction factor `mu_road`.
 pub fn combined_force(p: &TireParams, kappa: f64, alpha: f64, fz: f64, mu_road: f64) -> TireForce {
-    combined_forces(p, &[kappa], &[alpha], &[fz], mu_road)[0]
+    combined_forces_scalar(p, &[kappa], &[alpha], &[fz], mu_road)[0]
 }
 
 /// [`combined_force`] for N tires at once (the car evaluates its four in one call).
+///
+/// Four tires run in vector lanes at [`simd_level`] (see [`crate::simd`]), which
+/// gives the same bits as [`combined_forces_scalar`], the reference, at any level.
+#[inline(always)]
+pub fn combined_forces<const N: usize>(
+    p: &TireParams,
+    kappa: &[f64; N],
+    alpha: &[f64; N],
+    fz: &[f64; N],
+    mu_road: f64,
+) -> [TireForce; N] {
+    if let (Ok(k), Ok(a), Ok(f)) =
+        (<&[f64; 4]>::try_from(&kappa[..]), <&[f64; 4]>::try_from(&alpha[..]), <&[f64; 4]>::try_from(&fz[..]))
+    {
+        let forces = forces_at(simd_level(), p, k, a, f, mu_road);
+        return from_fn(|i| forces[i]);
+    }
+    combined_forces_scalar(p, kappa, alpha, fz, mu_road)
+}
+
+/// [`combined_forces`] of four tires at `level`, or at the most capable supported
+/// level below it: for comparing the paths (the result is the same at every level).
+pub fn combined_forces_at(
+    level: SimdLevel,
+    p: &TireParams,
+    kappa: &[f64; 4],
+    alpha: &[f64; 4],
+    fz: &[f64; 4],
+    mu_road: f64,
+) -> [TireForce; 4] {
+    forces_at(level.min(detected_simd_level()), p, kappa, alpha, fz, mu_road)
+}
+
+/// `level` must be supported by this CPU.
+#[inline(always)]
+fn forces_at(
+    level: SimdLevel,
+    p: &TireParams,
+    kappa: &[f64; 4],
+    alpha: &[f64; 4],
+    fz: &[f64; 4],
+    mu_road: f64,
+) -> [TireForce; 4] {
+    match level {
+        // SAFETY: the caller checked that the CPU supports `level`.
+        #[cfg(target_arch = "x86_64")]
+        SimdLevel::Avx2 => unsafe { crate::simd::x86::tire_forces_avx2(p, kappa, alpha, fz, mu_road) },
+        _ => combined_forces_scalar(p, kappa, alpha, fz, mu_road),
+    }
+}
+
+/// The scalar reference of [`combined_forces`], for N tires in lock-step arrays.
 ///
 /// `slip_stiffness` is what the linearly implicit wheel update needs: the slope of
 /// the pure curve scaled by G_xα (its κ dependence left out), but never less than the
@@ -222,7 +275,7 @@ pub fn combined_force(p: &TireParams, kappa: f64, alpha: f64, fz: f64, mu_road: 
 /// drive the slip towards zero within a step, never across it (near standstill one
 /// saturated step would otherwise flip the wheel and feed energy into the car).
 #[inline(always)]
-pub fn combined_forces<const N: usize>(
+pub fn combined_forces_scalar<const N: usize>(
     p: &TireParams,
     kappa: &[f64; N],
     alpha: &[f64; N],

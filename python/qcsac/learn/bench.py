@@ -1,24 +1,44 @@
-"""Gradient updates per second of the learners, against Stable-Baselines3's SAC.
+"""Gradient updates per second of the learners, against Stable-Baselines3's SAC, per precision.
 
 Equal work on both sides: SAC, 2 × width MLPs for actor and each critic, batch 256,
 one critic, actor, temperature and target step per update, on the same device and
 thread count. QC-SAC's full update (256 RL + 256 demonstration rows, QNfD's 512-row
-critic batch, QCO's extra target pass) is reported beside it.
+critic batch, QCO's extra target pass) is reported beside it, in each ``--precision``.
+
+Two more figures, because the machine may be shared: the precision A/B of QC-SAC's update
+measured in interleaved rounds (fp32, bf16, fp32, bf16, …) on a fixed thread count, as the
+median and range of the per-round ratio; and the machine-level figure, QC-SAC env-steps/s
+of whole training runs (simulator, replay sampling and update) summed over a 2-run sweep
+(two processes at one torch thread each, as ``qcsac.sweep`` runs them), against one run
+at torch's default threads. Stacked seeds (several seeds' networks in one batched pass)
+are not implemented, so that axis is reported as such.
+
+``python -m qcsac.learn.bench [--seconds S] [--precision fp32 bf16] [--json PATH]``.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
 from qcsac.learn.learner import Learner
-from qcsac.learn.settings import TrainSettings
+from qcsac.learn.settings import PRECISIONS, TrainSettings
 from qcsac.learn.transitions import Batch
 
 OBS, ACT = 98, 2
+WIDTHS = (64, 128, 256)
+STACKED_SEEDS = "not implemented: each seed is its own process (qcsac.sweep); no stacked-network learner exists"
 
 
 def _random_batch(n: int, g: torch.Generator) -> Batch:
@@ -31,21 +51,109 @@ def _random_batch(n: int, g: torch.Generator) -> Batch:
     )
 
 
-def ours(method: str, width: int, batch: int, seconds: float, device: str) -> float:
+class _UpdateRate:
+    """Updates/s of one :class:`Learner` on fixed random batches, measurable repeatedly."""
+
+    def __init__(self, method: str, width: int, batch: int, device: str, precision: str) -> None:
+        settings = TrainSettings(method=method, hidden=width, batch_size=batch, device=device, precision=precision)
+        self.learner = Learner(settings, OBS, ACT)
+        g = torch.Generator().manual_seed(0)
+        self.rl = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))
+        self.demo = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))
+        self.device = device
+        for _ in range(5):
+            self.learner.update(self.rl, self.demo)
+
+    def measure(self, seconds: float) -> float:
+        count, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds or count < 10:
+            self.learner.update(self.rl, self.demo)
+            count += 1
+        if self.device == "cuda":
+            torch.cuda.synchronize()
+        return count / (time.perf_counter() - start)
+
+
+def ours(method: str, width: int, batch: int, seconds: float, device: str, precision: str = "fp32") -> float:
     """Updates/s of :class:`Learner` on fixed random batches."""
-    learner = Learner(TrainSettings(method=method, hidden=width, batch_size=batch, device=device), OBS, ACT)
-    g = torch.Generator().manual_seed(0)
-    rl = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))
-    demo = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))
-    for _ in range(5):
-        learner.update(rl, demo)
-    count, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds or count < 10:
-        learner.update(rl, demo)
-        count += 1
-    if device == "cuda":
-        torch.cuda.synchronize()
-    return count / (time.perf_counter() - start)
+    return _UpdateRate(method, width, batch, device, precision).measure(seconds)
+
+
+def precision_ab(width: int, seconds: float, device: str, rounds: int, precisions: list[str]) -> dict[str, Any]:
+    """QC-SAC updates/s per precision, measured in interleaved rounds; each precision's ratio
+    to the first one is taken per round (so a load change between rounds cancels)."""
+    rates = {p: _UpdateRate("qcsac", width, 256, device, p) for p in precisions}
+    per_round: dict[str, list[float]] = {p: [] for p in precisions}
+    for _ in range(rounds):
+        for p in precisions:
+            per_round[p].append(rates[p].measure(seconds))
+    base = precisions[0]
+    row: dict[str, Any] = {"device": device, "width": width, "batch": 256, "threads": torch.get_num_threads()}
+    row["rounds"] = rounds
+    for p in precisions:
+        row[f"{p}_updates_per_s_median"] = round(statistics.median(per_round[p]), 1)
+        row[f"{p}_updates_per_s_range"] = [round(min(per_round[p]), 1), round(max(per_round[p]), 1)]
+        if p != base:
+            ratios = [a / b for a, b in zip(per_round[p], per_round[base])]
+            row[f"{p}_vs_{base}_median"] = round(statistics.median(ratios), 2)
+            row[f"{p}_vs_{base}_range"] = [round(min(ratios), 2), round(max(ratios), 2)]
+    return row
+
+
+def training_rate(precision: str, seconds: float, warmup_steps: int = 300) -> float:
+    """Env-steps/s of a QC-SAC training run (default settings, one env) after its first
+    ``warmup_steps`` steps (updates start at 256), over ``seconds``; its folder is temporary."""
+    from qcsac.learn.trainer import Trainer
+
+    settings = TrainSettings(
+        method="qcsac", precision=precision, episodes=10**9, eval_every=0, checkpoint_every=0, status_every=0
+    )
+    with tempfile.TemporaryDirectory() as out:
+        trainer = Trainer(settings, Path(out))
+        start = time.perf_counter()
+        while trainer.env_steps < warmup_steps:
+            trainer._iteration(start)
+        steps, start = trainer.env_steps, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            trainer._iteration(start)
+        rate = (trainer.env_steps - steps) / (time.perf_counter() - start)
+        trainer.log.close()
+    return rate
+
+
+def _training_processes(count: int, threads: int | None, precision: str, seconds: float) -> list[float]:
+    """``count`` concurrent training processes (torch threads: ``threads``, None: torch's default)."""
+    env = dict(os.environ)
+    if threads is not None:
+        env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
+    code = f"from qcsac.learn.bench import training_rate; print(training_rate({precision!r}, {seconds!r}))"
+    procs = [
+        subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True) for _ in range(count)
+    ]
+    rates = []
+    for proc in procs:
+        out, _ = proc.communicate()
+        if proc.returncode != 0:
+            raise RuntimeError(f"a benchmark training process failed (exit code {proc.returncode})")
+        rates.append(float(out.strip().splitlines()[-1]))
+    return rates
+
+
+def machine(seconds: float, precisions: list[str]) -> dict[str, Any]:
+    """QC-SAC env-steps/s summed over a 2-run sweep (one torch thread each) per precision,
+    and of one fp32 run at torch's default threads, measured one after the other."""
+    single = _training_processes(1, None, "fp32", seconds)[0]
+    out: dict[str, Any] = {
+        "cpus": os.cpu_count(),
+        "seconds": seconds,
+        "one_run_fp32_default_threads_env_steps_per_s": round(single, 1),
+    }
+    for p in precisions:
+        rates = _training_processes(2, 1, p, seconds)
+        out[f"sweep_2_runs_{p}_env_steps_per_s"] = [round(r, 1) for r in rates]
+        out[f"sweep_2_runs_{p}_summed"] = round(sum(rates), 1)
+        out[f"sweep_2_runs_{p}_vs_one_run"] = round(sum(rates) / single, 2)
+    return out
 
 
 def stable_baselines3(width: int, batch: int, seconds: float, device: str) -> float | None:
@@ -84,25 +192,80 @@ def stable_baselines3(width: int, batch: int, seconds: float, device: str) -> fl
     return count / (time.perf_counter() - start)
 
 
-def run(seconds: float = 2.0) -> dict[str, Any]:
-    """The learner benchmark: per device, width and method; SB3 at equal sizes."""
+def run(
+    seconds: float = 2.0,
+    precisions: list[str] | None = None,
+    rounds: int = 5,
+    ab_threads: int = 1,
+    machine_seconds: float = 20.0,
+) -> dict[str, Any]:
+    """The learner benchmark: per device, width, precision and method, SB3 at equal sizes
+    (fp32); the interleaved precision A/B on ``ab_threads`` threads; the machine figure
+    (``machine_seconds`` 0: left out)."""
+    precisions = list(precisions or PRECISIONS)
+    load_before = os.getloadavg()[0]
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
     rows = []
     for device in devices:
-        for width in (64, 128, 256):
-            sac = ours("sac", width, 256, seconds, device)
-            qcsac = ours("qcsac", width, 256, seconds, device)
+        for width in WIDTHS:
             sb3 = stable_baselines3(width, 256, seconds, device)
-            rows.append(
-                {
-                    "device": device,
-                    "width": width,
-                    "batch": 256,
-                    "threads": torch.get_num_threads(),
-                    "sac_updates_per_s": round(sac, 1),
-                    "qcsac_updates_per_s": round(qcsac, 1),
-                    "sb3_sac_updates_per_s": None if sb3 is None else round(sb3, 1),
-                    "sac_speedup_vs_sb3": None if sb3 is None else round(sac / sb3, 2),
-                }
-            )
-    return {"learner": rows}
+            for precision in precisions:
+                sac = ours("sac", width, 256, seconds, device, precision)
+                qcsac = ours("qcsac", width, 256, seconds, device, precision)
+                rows.append(
+                    {
+                        "device": device,
+                        "width": width,
+                        "batch": 256,
+                        "precision": precision,
+                        "threads": torch.get_num_threads(),
+                        "sac_updates_per_s": round(sac, 1),
+                        "qcsac_updates_per_s": round(qcsac, 1),
+                        "sb3_sac_updates_per_s": None if sb3 is None else round(sb3, 1),
+                        "sac_speedup_vs_sb3": None if sb3 is None else round(sac / sb3, 2),
+                    }
+                )
+    threads = torch.get_num_threads()
+    torch.set_num_threads(ab_threads)
+    try:
+        ab = [precision_ab(w, seconds, d, rounds, precisions) for d in devices for w in WIDTHS]
+    finally:
+        torch.set_num_threads(threads)
+    summary: dict[str, Any] = {"learner": rows, "precision_ab": ab, "stacked_seeds": STACKED_SEEDS}
+    if machine_seconds > 0:
+        summary["machine"] = machine(machine_seconds, precisions)
+    # A shared machine's other load: above ~0 the absolute rates are not this code's alone.
+    summary["load_average_1min"] = {"before": round(load_before, 2), "after": round(os.getloadavg()[0], 2)}
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command line: measure, print each row, optionally write JSON."""
+    parser = argparse.ArgumentParser(prog="python -m qcsac.learn.bench", description=__doc__)
+    parser.add_argument("--seconds", type=float, default=2.0, help="measuring time per case [s] (default: 2)")
+    parser.add_argument("--precision", nargs="+", choices=PRECISIONS, help="precisions (default: all)")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the precision A/B (default: 5)")
+    parser.add_argument("--ab-threads", type=int, default=1, help="torch threads of the precision A/B (default: 1)")
+    parser.add_argument(
+        "--machine-seconds", type=float, default=20.0, help="measuring time of each training run [s] (0: skip)"
+    )
+    parser.add_argument(
+        "--stacked-seeds", action="store_true", help="the stacked-seeds axis (not implemented; reported as such)"
+    )
+    parser.add_argument("--json", type=Path, help="write the summary here")
+    args = parser.parse_args(argv)
+    if args.stacked_seeds:
+        parser.exit(2, f"--stacked-seeds: {STACKED_SEEDS}\n")
+    summary = run(args.seconds, args.precision, args.rounds, args.ab_threads, args.machine_seconds)
+    for key in ("learner", "precision_ab"):
+        for row in summary[key]:
+            print(json.dumps(row))
+    if "machine" in summary:
+        print(json.dumps(summary["machine"]))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -7,17 +7,22 @@
   the L1 between its mean action and a_E. The critics are frozen for the actor loss.
 - Temperature: J(α) = E_B_RL[−α (log π(ã|s) + H̄)].
 - Target critics: θ̄ ← τθ + (1 − τ)θ̄.
+
+With ``precision="bf16"`` the network passes of the update run on bf16 copies of the
+weights (:mod:`qcsac.learn.precision`); everything else, acting included, is fp32.
 """
 
 from __future__ import annotations
 
 import copy
+from contextlib import AbstractContextManager, nullcontext
 from typing import Any
 
 import numpy as np
 import torch
 
 from qcsac.learn.networks import Actor, TwinCritic
+from qcsac.learn.precision import MasterWeights, bf16_passes
 from qcsac.learn.qco import l1_per_row, q_compared_weight, qco_bc_loss
 from qcsac.learn.qnfd import critic_batch
 from qcsac.learn.settings import TrainSettings
@@ -44,6 +49,10 @@ class Learner:
         self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=settings.lr, fused=True)
         self.log_alpha = torch.tensor(float(np.log(settings.initial_alpha)), device=device, requires_grad=True)
         self.alpha_optim = torch.optim.Adam([self.log_alpha], lr=settings.lr, fused=True)
+        self.networks: tuple[MasterWeights, ...] = (self.actor, self.critic, self.critic_target)
+        if settings.precision == "bf16":
+            for network in self.networks:
+                network.keep_bf16_copies()
         self.generator = torch.Generator(device=device)
         self.generator.manual_seed(settings.seed)
         self.stats = torch.zeros(len(STAT_NAMES), dtype=torch.float64)
@@ -67,7 +76,7 @@ class Learner:
                 raise ValueError("BC needs a demonstration batch")
             with self._passes():
                 loss = l1_per_row(self.actor.mean_action(demo.obs), demo.action).mean()
-            self._step(self.actor_optim, loss)
+            self._step(self.actor_optim, loss, self.actor)
             self._accumulate(torch.zeros(()), loss.detach(), torch.zeros(()), torch.zeros(()), torch.zeros(()))
             return
         if rl is None:
@@ -91,7 +100,7 @@ class Learner:
         with self._passes():
             q = self.critic(batch.obs, batch.action)
         critic_loss = (q - y.unsqueeze(0)).pow(2).mean(dim=1).sum()
-        self._step(self.critic_optim, critic_loss)
+        self._step(self.critic_optim, critic_loss, self.critic)
 
         # Actor on B_RL (and B_BC for the demonstration term), critics frozen.
         m = len(rl)
@@ -115,24 +124,31 @@ class Learner:
             with self._passes():
                 demo_log_prob = self.actor.log_prob(demo.obs, demo.action)
             actor_loss = actor_loss - s.bc_lambda * demo_log_prob.mean()
-        self._step(self.actor_optim, actor_loss)
+        self._step(self.actor_optim, actor_loss, self.actor)
 
         alpha_loss = -(self.log_alpha * (log_prob[:m].detach() + s.target_entropy)).mean()
         self._step(self.alpha_optim, alpha_loss)
 
         with torch.no_grad():
             torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), s.tau)
+        self.critic_target.refresh_bf16_copies()
         self._accumulate(critic_loss.detach(), actor_loss.detach(), alpha, mean_c.detach(), nonzero_c)
 
-    def _passes(self) -> torch.autocast:
-        """The arithmetic of the update's network passes: bf16 autocast, or unchanged for fp32."""
-        return torch.autocast(self.device.type, torch.bfloat16, enabled=self.settings.precision == "bf16")
+    def _passes(self) -> AbstractContextManager[None]:
+        """The arithmetic of the update's network passes: on the bf16 copies, or as they are."""
+        return bf16_passes(*self.networks) if self.settings.precision == "bf16" else nullcontext()
 
     @staticmethod
-    def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+    def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor, network: MasterWeights | None = None) -> None:
+        """One fp32 optimiser step on ``loss``; ``network``'s bf16 copies, if any, take
+        their gradients there and the new weights back."""
         optimizer.zero_grad(set_to_none=True)
         loss.backward()  # type: ignore[no-untyped-call]
+        if network is not None:
+            network.move_grads_to_master()
         optimizer.step()
+        if network is not None:
+            network.refresh_bf16_copies()
 
     def _accumulate(self, *values: torch.Tensor) -> None:
         self.stats += torch.stack([v.to(torch.float64).reshape(()) for v in values])
@@ -180,3 +196,5 @@ class Learner:
         self.generator.set_state(state["generator"])
         self.stats.copy_(state["stats"])
         self.updates_since_read = int(state["updates_since_read"])
+        for network in self.networks:
+            network.refresh_bf16_copies()

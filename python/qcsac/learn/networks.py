@@ -2,7 +2,9 @@
 
 The twin critics share no weights, but their layers are stacked along a leading axis of
 size 2 and evaluated with one batched matmul (``baddbmm``) per layer: one kernel where
-two ``nn.Linear`` stacks would launch two, for the same arithmetic.
+two ``nn.Linear`` stacks would launch two, for the same arithmetic. Both networks' passes
+read :meth:`~qcsac.learn.precision.MasterWeights.pass_weights`: their fp32 parameters, or
+bf16 copies of them in a ``--precision bf16`` update.
 """
 
 from __future__ import annotations
@@ -13,15 +15,17 @@ import math
 import numpy as np
 import torch
 from torch import nn
+from torch.nn import functional as F  # noqa: N812
 
 from qcsac.learn.obs_scale import ObservationScaler, observation_scale
+from qcsac.learn.precision import MasterWeights, full_precision
 
 LOG_STD_MIN = -5.0
 LOG_STD_MAX = 2.0
 _EPS = 1e-6
 
 
-class Actor(nn.Module):
+class Actor(MasterWeights):
     """π_φ(a|s): an MLP giving mean and log-std of a Gaussian squashed by tanh to [−1, 1].
 
     Observations are divided by ``obs_scale`` (default: the benchmark's fixed scale).
@@ -38,7 +42,10 @@ class Actor(nn.Module):
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Mean and log-std of the pre-tanh Gaussian."""
-        mean, log_std = full_precision(self.head(self.body(self.scaler(obs)))).chunk(2, dim=-1)
+        w1, b1, w2, b2, w_head, b_head = self.pass_weights()  # body.0, body.2, head
+        h = torch.relu(F.linear(self.scaler(obs).to(w1.dtype), w1, b1))
+        h = torch.relu(F.linear(h, w2, b2))
+        mean, log_std = full_precision(F.linear(h, w_head, b_head)).chunk(2, dim=-1)
         # Smoothly bounded log-std (CleanRL's form): no dead gradient at the clamp.
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)
         return mean, log_std
@@ -66,12 +73,6 @@ class Actor(nn.Module):
         return torch.tanh(self.distribution(obs)[0])
 
 
-def full_precision(x: torch.Tensor) -> torch.Tensor:
-    """A bf16 network output (autocast) as fp32, for the squashing, densities, targets and
-    losses; any other tensor unchanged."""
-    return x.float() if x.dtype in (torch.bfloat16, torch.float16) else x
-
-
 def _gaussian_log_prob(noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
     return (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2.0 * math.pi)).sum(-1)
 
@@ -81,7 +82,7 @@ def _tanh_log_det(pre: torch.Tensor) -> torch.Tensor:
     return (2.0 * (math.log(2.0) - pre - nn.functional.softplus(-2.0 * pre))).sum(-1)
 
 
-class TwinCritic(nn.Module):
+class TwinCritic(MasterWeights):
     """Q_θ1 and Q_θ2 in one module: ``forward`` returns both, shape (2, batch)."""
 
     def __init__(
@@ -100,12 +101,13 @@ class TwinCritic(nn.Module):
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q values of both critics, (2, batch)."""
-        x = torch.cat([self.scaler(obs), action], dim=-1)
+        weights = self.pass_weights()  # weights.0, ..., then biases.0, ...
+        layers = len(weights) // 2
+        x = torch.cat([self.scaler(obs), action], dim=-1).to(weights[0].dtype)
         h = x.unsqueeze(0).expand(2, -1, -1)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for i, (w, b) in enumerate(zip(weights[:layers], weights[layers:])):
             h = torch.baddbmm(b, h, w)
-            if i < last:
+            if i < layers - 1:
                 h = torch.relu(h)
         return full_precision(h.squeeze(-1))
 

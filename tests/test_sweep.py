@@ -1,0 +1,310 @@
+"""``python -m qcsac.sweep`` (docs/sweeps.md): a grid or a file of argument sets becomes named
+runs; a real sweep of tiny runs finishes them, skips them on a rerun, resumes them when
+their target grows, reports a broken run while the other finishes, and the Ray backend on
+a real local Ray gives the local backend's results exactly (runs are deterministic given
+their seed); a mistake in the command is one line and exit status 2 with nothing run."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from qcsac.learn import trainer
+from qcsac.learn.settings import TrainSettings
+from qcsac.sweep import grid, rundir
+from qcsac.sweep.__main__ import main as sweep_main
+from qcsac.sweep.progress import ProgressView
+from qcsac.sweep.runner import RunResult
+from qcsac.train import build_parser as train_parser
+
+TINY = [
+    "episodes=2", "hidden=16", "batch_size=32", "demo_batch_size=32", "learning_starts=16",
+    "buffer_size=2000", "eval_every=2", "eval_episodes=2",
+]  # fmt: skip
+GRID = ["--methods", "sac", "--seeds", "0", "1"]
+S0, S1 = (s.name for s in grid.expand_grid(["sac"], ["full"], [0, 1], grid.parse_assignments(TINY), Path()))
+"""The grid's run names (``sac-s0-`` and a digest of the tiny settings)."""
+WALL_CLOCK = ("wall_s",)
+"""metrics.csv's only wall-clock column (qcsac.learn.run_log.METRICS)."""
+
+
+def sweep(root: Path, *args: str, tiny: list[str] = TINY, summary: Path | None = None) -> tuple[int, dict[str, Any]]:
+    """Runs a sweep in this process (each run is a train child); its exit status and --json summary."""
+    summary = summary or root.parent / f"{root.name}.json"
+    status = sweep_main(["--root", str(root), "--json", str(summary), "--progress-every", "0", *args, "--set", *tiny])
+    return status, json.loads(summary.read_text())
+
+
+def metrics(run: Path) -> list[dict[str, str]]:
+    with (run / "metrics.csv").open() as f:
+        return [{k: v for k, v in row.items() if k not in WALL_CLOCK} for row in csv.DictReader(f)]
+
+
+def by_name(summary: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    return {r["name"]: r for r in summary["runs"]}
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, dict[str, Any]]:
+    root = tmp_path_factory.mktemp("local") / "sweep"
+    status, summary = sweep(root, *GRID, "--workers", "2")
+    return root, status, summary
+
+
+# Runs and their names -------------------------------------------------------------------
+
+
+def test_grid_is_methods_by_ablations_by_seeds_with_ablations_for_qcsac_only(tmp_path: Path) -> None:
+    specs = grid.expand_grid(["qcsac", "sac"], ["full", "none"], [0, 1], {}, tmp_path)
+    assert [s.name for s in specs] == [
+        "qcsac-full-s0", "qcsac-full-s1", "qcsac-none-s0", "qcsac-none-s1", "sac-s0", "sac-s1",
+    ]  # fmt: skip
+    assert specs[2].args == {"method": "qcsac", "ablation": "none", "seed": 0}
+    assert specs[4].args == {"method": "sac", "seed": 0}
+    assert all(s.out == tmp_path / s.name for s in specs)
+
+
+def test_other_settings_add_a_digest_that_ignores_resumable_ones(tmp_path: Path) -> None:
+    plain = grid.expand_grid(["sac"], ["full"], [0], {"episodes": 20, "eval_every": 5}, tmp_path)[0]
+    wide = grid.expand_grid(["sac"], ["full"], [0], {"hidden": 32}, tmp_path)[0]
+    wider = grid.expand_grid(["sac"], ["full"], [0], {"hidden": 64, "episodes": 9}, tmp_path)[0]
+    assert plain.name == "sac-s0", "episodes and eval_every may change on resume, so they keep the run's name"
+    assert wide.name.startswith("sac-s0-") and len(wide.name) == len("sac-s0-") + 6
+    assert wide.name != wider.name
+    assert wide.name == grid.run_name({"hidden": 32, "seed": 0, "method": "sac"}), "the digest ignores key order"
+
+
+def test_train_flags_give_train_the_same_settings(tmp_path: Path) -> None:
+    args: dict[str, Any] = {
+        "method": "sac",
+        "seed": 3,
+        "fer": False,
+        "qnfd": True,
+        "gamma": 0.95,
+        "config": {"road": {"friction": 1.0}},
+    }
+    spec = grid.specs_from([args], tmp_path)[0]
+    parsed = vars(train_parser().parse_args(spec.train_flags()))
+    assert TrainSettings(**{k: parsed[k] for k in args}) == TrainSettings(**args)
+
+
+def test_set_values_are_typed_like_train_options() -> None:
+    got = grid.parse_assignments(["episodes=20", "lr=1e-3", "fer=false", "demos=d.npz", 'config={"road": {}}'])
+    assert got == {"episodes": 20, "lr": 1e-3, "fer": False, "demos": "d.npz", "config": {"road": {}}}
+
+
+def test_json_and_toml_files_list_argument_sets_and_set_overrides_them(tmp_path: Path) -> None:
+    sets = [{"method": "sac", "seed": 0, "episodes": 5}, {"method": "qcsac", "ablation": "none", "name": "mine"}]
+    (tmp_path / "runs.json").write_text(json.dumps({"run": sets}))
+    (tmp_path / "runs.toml").write_text(
+        '[[run]]\nmethod = "sac"\nseed = 0\nepisodes = 5\n\n'
+        '[[run]]\nmethod = "qcsac"\nablation = "none"\nname = "mine"\n'
+    )
+    for name in ("runs.json", "runs.toml"):
+        specs = grid.read_file(tmp_path / name, {"episodes": 7}, tmp_path / "root")
+        assert [s.name for s in specs] == ["sac-s0", "mine"]
+        assert specs[0].args == {"method": "sac", "seed": 0, "episodes": 7}
+        assert specs[1].target_episodes == 7
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--set", "hiden=32"], ["'hiden'", "not a training setting"]),
+        (["--set", "hidden=wide"], ["hidden", "int"]),
+        (["--set", "gamma=1.5"], ["gamma must be in (0, 1)"]),
+        (["--set", "out=x"], ["out", "ROOT/NAME"]),
+        (["--set", "seed=3"], ["--seeds"]),
+        (["--methods", "sac", "--ablations", "none", "--set", "qnfd=maybe"], ["true or false"]),
+        (["--methods", "dqn"], ["invalid choice"]),
+        (["--address", "auto"], ["--backend ray"]),
+        (["--file", "{tmp}/runs.json", "--seeds", "1"], ["--file"]),
+        (["--file", "{tmp}/dup.json"], ["'sac-s0' is also #1"]),
+        (["--file", "{tmp}/typed.json"], ["hidden = 32.0", "wrong type"]),
+        (["--file", "{tmp}/bad.json"], ["not JSON"]),
+        (["--file", "{tmp}/missing.json"], ["missing.json"]),
+        (["--workers", "0"], ["--workers"]),
+    ],
+)
+def test_mistakes_are_one_line_and_run_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], words: list[str]
+) -> None:
+    (tmp_path / "runs.json").write_text(json.dumps([{"method": "sac"}]))
+    (tmp_path / "dup.json").write_text(json.dumps([{"method": "sac"}, {"method": "sac", "episodes": 9}]))
+    (tmp_path / "typed.json").write_text(json.dumps([{"method": "sac", "hidden": 32.0}]))
+    (tmp_path / "bad.json").write_text("[{")
+    root = tmp_path / "root"
+    status: int | str | None
+    try:
+        status = sweep_main(["--root", str(root), *(a.replace("{tmp}", str(tmp_path)) for a in args)])
+    except SystemExit as stop:  # argparse's own errors
+        status = stop.code
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.count("\n") == 1 and err.startswith("python -m qcsac.sweep: error: "), err
+    for word in words:
+        assert word in err
+    assert not root.exists()
+
+
+def test_dry_run_lists_states_and_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert sweep_main(["--root", str(tmp_path), "--methods", "sac", "--seeds", "4", "--dry-run"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("sac-s4  new  ") and f"--out {tmp_path / 'sac-s4'} --force" in line
+    assert not (tmp_path / "sac-s4").exists()
+
+
+# Run folders and the progress view ------------------------------------------------------
+
+
+def test_a_folders_state_decides_how_its_run_starts(tmp_path: Path) -> None:
+    assert rundir.CHECKPOINT == trainer.CHECKPOINT and rundir.PREVIOUS_CHECKPOINT in trainer.RUN_FILES
+    assert rundir.begin_state(tmp_path, 5) == "new"
+    (tmp_path / "metrics.csv").write_text("episode\n1\n")
+    assert rundir.begin_state(tmp_path, 5) == "new", "killed before its first checkpoint: starts over"
+    (tmp_path / rundir.CHECKPOINT).write_bytes(b"")
+    assert rundir.begin_state(tmp_path, 5) == "unfinished"
+    (tmp_path / rundir.SUMMARY).write_text(json.dumps({"episodes": 5}))
+    assert rundir.begin_state(tmp_path, 5) == "finished"
+    assert rundir.begin_state(tmp_path, 6) == "unfinished", "a raised target resumes the run"
+
+
+def test_metrics_reader_follows_appends_and_rewrites(tmp_path: Path) -> None:
+    path = tmp_path / "metrics.csv"
+    reader = rundir.MetricsReader(tmp_path)
+    assert reader.read().episodes == 0
+    path.write_text("episode,env_steps,wall_s\n1,10,0.5\n2,25,1.0\n3,3")
+    progress = reader.read()
+    assert (progress.episodes, progress.env_steps, progress.steps_per_s) == (2, 25, 25.0), "a partial line waits"
+    with path.open("a") as f:
+        f.write("0,2.0\n")
+    assert (reader.read().episodes, reader.read().env_steps) == (3, 30)
+    tmp = tmp_path / "new.csv"
+    tmp.write_text("episode,env_steps,wall_s\n1,10,0.5\n")
+    tmp.replace(path)
+    assert reader.read().episodes == 1, "a resume rewrites the file up to its checkpoint"
+
+
+# A real sweep ---------------------------------------------------------------------------
+
+
+def test_local_sweep_finishes_every_run(local_sweep: tuple[Path, int, dict[str, Any]]) -> None:
+    root, status, summary = local_sweep
+    assert status == 0
+    runs = by_name(summary)
+    assert set(runs) == {S0, S1} and S0.startswith("sac-s0-")
+    for name, run in runs.items():
+        assert (run["began_as"], run["state"], run["exit_code"]) == ("new", "finished", 0)
+        assert run["dir"] == str(root / name) and run["args"]["seed"] == (name == S1)
+        assert run["episodes"] == run["target_episodes"] == 2 and run["wall_s"] > 0
+        assert (run["held_out"]["episode"], run["held_out"]["scenarios"]) == (2, 2)
+        assert len(metrics(root / name)) == 2
+        assert "new run:" in (root / name / rundir.LOG).read_text()
+    assert summary["totals"] | {"wall_s": 0} == {
+        "runs": 2, "finished": 2, "broken": 0, "interrupted": 0, "pending": 0, "skipped": 0, "episodes": 4, "wall_s": 0,
+    }  # fmt: skip
+    assert metrics(root / S0) != metrics(root / S1), "the seed reaches the run"
+
+
+def test_rerun_skips_finished_runs(local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path) -> None:
+    root, _, _ = local_sweep
+    logs = {p: p.read_text() for p in root.glob(f"*/{rundir.LOG}")}
+    status, summary = sweep(root, *GRID, summary=tmp_path / "rerun.json")
+    assert status == 0
+    assert {(r["began_as"], r["state"], r["exit_code"]) for r in summary["runs"]} == {("finished", "finished", None)}
+    assert summary["totals"]["skipped"] == 2
+    assert {p: p.read_text() for p in root.glob(f"*/{rundir.LOG}")} == logs, "no train was started"
+
+
+def test_raising_the_target_resumes_runs_from_their_checkpoints(
+    local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path
+) -> None:
+    root = tmp_path / "sweep"
+    shutil.copytree(local_sweep[0] / S0, root / S0)
+    before = metrics(root / S0)
+    status, summary = sweep(root, "--methods", "sac", tiny=[*TINY, "episodes=3"])
+    assert status == 0
+    (run,) = summary["runs"]
+    assert (run["name"], run["began_as"], run["state"], run["episodes"]) == (S0, "unfinished", "finished", 3)
+    assert metrics(root / S0)[:2] == before
+    assert f"--resume {root / S0}" in (root / S0 / rundir.LOG).read_text()
+    assert [r["episode"] for r in json.loads((root / S0 / "config.json").read_text())["resumes"]] == [2]
+
+
+def test_a_broken_run_is_reported_while_the_other_finishes(tmp_path: Path) -> None:
+    (tmp_path / "runs.toml").write_text(
+        '[[run]]\nmethod = "sac"\nseed = 2\nname = "sac-ok"\n\n'
+        f'[[run]]\nmethod = "bc"\nname = "bc-lost-demos"\ndemos = "{tmp_path / "nowhere.npz"}"\n'
+    )
+    status, summary = sweep(tmp_path / "sweep", "--file", str(tmp_path / "runs.toml"), "--workers", "2")
+    assert status == 1
+    runs = by_name(summary)
+    assert (runs["sac-ok"]["state"], runs["sac-ok"]["episodes"]) == ("finished", 2)
+    broken = runs["bc-lost-demos"]
+    assert (broken["state"], broken["exit_code"]) == ("broken", 2)
+    assert any("nowhere.npz" in line for line in broken["error"]), broken["error"]
+    assert summary["totals"]["broken"] == 1 and summary["totals"]["finished"] == 1
+
+
+def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp_path: Path) -> None:
+    root = tmp_path / "sweep"
+    argv = ["--root", str(root), "--methods", "sac", "--json", str(tmp_path / "stopped.json"), "--progress-every", "0"]
+    long = [*TINY, "episodes=100000", "checkpoint_every=100000", "eval_every=0"]
+    sweep_process = subprocess.Popen([sys.executable, "-m", "qcsac.sweep", *argv, "--set", *long])
+    (spec,) = grid.expand_grid(["sac"], ["full"], [0], grid.parse_assignments(long), root)
+    deadline = time.monotonic() + 120
+    while rundir.MetricsReader(spec.out).read().episodes < 1 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    sweep_process.send_signal(signal.SIGINT)  # Ctrl-C reaches the sweep only: its children have their own sessions
+    assert sweep_process.wait(timeout=120) == 130
+    (stopped,) = json.loads((tmp_path / "stopped.json").read_text())["runs"]
+    assert (stopped["state"], stopped["exit_code"]) == ("interrupted", 2)
+    assert rundir.begin_state(spec.out, spec.target_episodes) == "unfinished"
+    done = len(metrics(spec.out))
+    assert done >= 1, "train checkpointed where it stopped (checkpoint_every is never reached)"
+    before = metrics(spec.out)
+    status, summary = sweep(root, "--methods", "sac", tiny=[*long, f"episodes={done + 1}"])
+    assert status == 0
+    assert (summary["runs"][0]["began_as"], summary["runs"][0]["episodes"]) == ("unfinished", done + 1)
+    assert metrics(spec.out)[:done] == before
+
+
+def test_progress_view_has_a_line_per_run_and_totals(local_sweep: tuple[Path, int, dict[str, Any]]) -> None:
+    root, _, _ = local_sweep
+    specs = grid.expand_grid(["sac"], ["full"], [0, 1], grid.parse_assignments(TINY), root)
+    view = ProgressView(specs, every_s=0)
+    view.record(RunResult(S0, "new", "finished", 0, 1.0))
+    line = view.run_line(specs[0])
+    assert line.split()[:3] == [S0, "finished", "2/2"] and "steps/s" in line and "held-out" in line
+    assert view.state(specs[1]) == "queued", "its log predates the view"
+    assert ": 2 runs: 1 finished, 0 running, 1 queued | episodes 4/4 | " in view.totals_line()
+    broken = RunResult("sac-s1", "new", "broken", 2, 1.0, ["error: no such file"])
+    assert view.result_line(broken) == "sac-s1: broken (exit 2, 1 s)\n    error: no such file"
+
+
+# The Ray backend ------------------------------------------------------------------------
+
+
+def test_ray_backend_gives_the_local_backends_results(
+    local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path
+) -> None:
+    pytest.importorskip("ray")
+    local_root, _, local_summary = local_sweep
+    root = tmp_path / "sweep"
+    status, summary = sweep(root, *GRID, "--backend", "ray", "--workers", "2")
+    assert status == 0 and summary["backend"] == "ray"
+    for name, run in by_name(summary).items():
+        assert (run["state"], run["episodes"]) == ("finished", 2)
+        assert metrics(root / name) == metrics(local_root / name), f"{name}: metrics.csv differs from the local run"
+        assert (root / name / "eval.jsonl").read_text() == (local_root / name / "eval.jsonl").read_text()
+        assert (root / name / "policy.pt").read_bytes() == (local_root / name / "policy.pt").read_bytes()
+        assert run["held_out"] == by_name(local_summary)[name]["held_out"]
