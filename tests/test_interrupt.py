@@ -13,6 +13,11 @@ import pytest
 
 SCRIPT = textwrap.dedent(
     """
+    import signal
+    # A shell starting a job in the background without job control (`cmd &` in a script,
+    # as nohup runs are) makes it ignore SIGINT, and the child inherits that: Python then
+    # installs no KeyboardInterrupt handler. Restore it, as a terminal's foreground job has.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import numpy as np
     from qcsac.sim import BatchSim
     sim = BatchSim(512, seed=0)

@@ -259,13 +259,27 @@ def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp
     root = tmp_path / "sweep"
     argv = ["--root", str(root), "--methods", "sac", "--json", str(tmp_path / "stopped.json"), "--progress-every", "0"]
     long = [*TINY, "episodes=100000", "checkpoint_every=100000", "eval_every=0"]
-    sweep_process = subprocess.Popen([sys.executable, "-m", "qcsac.sweep", *argv, "--set", *long])
+    # A test run started in the background by a script ignores SIGINT, and children inherit
+    # that; the sweep is started as a terminal's foreground job would be.
+    sweep_process = subprocess.Popen(
+        [sys.executable, "-m", "qcsac.sweep", *argv, "--set", *long],
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     (spec,) = grid.expand_grid(["sac"], ["full"], [0], grid.parse_assignments(long), root)
-    deadline = time.monotonic() + 120
-    while rundir.MetricsReader(spec.out).read().episodes < 1 and time.monotonic() < deadline:
-        time.sleep(0.2)
-    sweep_process.send_signal(signal.SIGINT)  # Ctrl-C reaches the sweep only: its children have their own sessions
-    assert sweep_process.wait(timeout=120) == 130
+    try:
+        deadline = time.monotonic() + 120
+        while rundir.MetricsReader(spec.out).read().episodes < 1 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        sweep_process.send_signal(signal.SIGINT)  # Ctrl-C reaches the sweep only: its children have their own sessions
+        assert sweep_process.wait(timeout=120) == 130
+    finally:
+        # A failed wait must not leave the sweep and its training child running after the test.
+        if sweep_process.poll() is None:
+            sweep_process.terminate()
+            try:
+                sweep_process.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                sweep_process.kill()
     (stopped,) = json.loads((tmp_path / "stopped.json").read_text())["runs"]
     assert (stopped["state"], stopped["exit_code"]) == ("interrupted", 2)
     assert rundir.begin_state(spec.out, spec.target_episodes) == "unfinished"
