@@ -3,8 +3,11 @@ sized for a 2-core CI machine."""
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import os
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from hypothesis import HealthCheck, settings
@@ -32,3 +35,34 @@ def assert_same_dataset(a: DemoDataset, b: DemoDataset) -> None:
             np.testing.assert_array_equal(x, y, err_msg=f.name)
         else:
             assert x == y, f.name
+
+
+WALL_CLOCK = frozenset({"wall", "wall_s"})
+"""Keys of a run's state that hold wall time: the only ones a resumed run may differ in."""
+
+
+def assert_same_run_state(a: Any, b: Any, where: str = "checkpoint", skip: frozenset[str] = WALL_CLOCK) -> None:
+    """Two nested run states (checkpoint dicts) equal bit for bit, except the keys in ``skip``."""
+    import torch
+
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            if k not in skip:
+                assert_same_run_state(a[k], b[k], f"{where}.{k}", skip)
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same_run_state(x, y, f"{where}[{i}]", skip)
+    elif isinstance(a, torch.Tensor):
+        assert torch.equal(a, b), where
+    elif isinstance(a, np.ndarray):
+        np.testing.assert_array_equal(a, b, err_msg=where)
+    else:
+        assert a == b, where
+
+
+def run_metrics(out: Path) -> list[dict[str, str]]:
+    """A run's metrics.csv rows without the wall-clock column."""
+    with (out / "metrics.csv").open() as f:
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]

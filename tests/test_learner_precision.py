@@ -9,15 +9,14 @@ fp32 (the default) has no copies at all, and asking for bf16 on a missing GPU is
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 import torch
 
+from conftest import WALL_CLOCK, assert_same_run_state, run_metrics
 from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner
@@ -123,29 +122,6 @@ def run(out: Path, demo_file: Path, episodes: int, resume: bool = False) -> None
     trainer.run(progress=False)
 
 
-def assert_same(a: Any, b: Any, where: str = "checkpoint") -> None:
-    if isinstance(a, dict):
-        assert a.keys() == b.keys(), where
-        for k in a:
-            if k not in ("wall", "wall_s", "settings"):
-                assert_same(a[k], b[k], f"{where}.{k}")
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{where}[{i}]")
-    elif isinstance(a, torch.Tensor):
-        assert torch.equal(a, b), where
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b, err_msg=where)
-    else:
-        assert a == b, where
-
-
-def metrics(out: Path) -> list[dict[str, str]]:
-    with (out / "metrics.csv").open() as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-
 def test_a_bf16_run_is_recorded_and_resumes_exactly(demo_file: Path, tmp_path: Path) -> None:
     import json
 
@@ -155,8 +131,10 @@ def test_a_bf16_run_is_recorded_and_resumes_exactly(demo_file: Path, tmp_path: P
     assert config["settings"]["precision"] == "bf16"
     run(split, demo_file, 1)
     run(split, demo_file, 3, resume=True)
-    assert metrics(split) == metrics(straight)
-    assert_same(checkpoint.load(split / CHECKPOINT), checkpoint.load(straight / CHECKPOINT))
+    assert run_metrics(split) == run_metrics(straight)
+    assert_same_run_state(
+        checkpoint.load(split / CHECKPOINT), checkpoint.load(straight / CHECKPOINT), skip=WALL_CLOCK | {"settings"}
+    )
     # Resuming with another precision would be another run.
     settings = dataclasses.replace(TrainSettings(**TINY, episodes=4, demos=str(demo_file)), precision="fp32")
     with pytest.raises(ValueError, match="precision"):

@@ -7,15 +7,13 @@ grown by SDDU past its cap, and a stop in the middle of an episode (Ctrl-C / SIG
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
-import torch
 
+from conftest import assert_same_run_state, run_metrics
 from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import TrainSettings
@@ -60,33 +58,10 @@ def resumed(settings: TrainSettings, out: Path) -> Trainer:
     return Trainer(settings, out, resume=checkpoint.load_latest(out / CHECKPOINT))
 
 
-def assert_same(a: Any, b: Any, where: str = "checkpoint") -> None:
-    if isinstance(a, dict):
-        assert a.keys() == b.keys(), where
-        for k in a:
-            if k not in ("wall", "wall_s"):
-                assert_same(a[k], b[k], f"{where}.{k}")
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{where}[{i}]")
-    elif isinstance(a, torch.Tensor):
-        assert torch.equal(a, b), where
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b, err_msg=where)
-    else:
-        assert a == b, where
-
-
 def final_state(out: Path) -> dict[str, Any]:
     state = checkpoint.load(out / CHECKPOINT)
     state.pop("settings")  # the split run's settings.episodes was raised on resume
     return state
-
-
-def metrics(out: Path) -> list[dict[str, str]]:
-    with (out / "metrics.csv").open() as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
 
 
 def evals(out: Path) -> str:
@@ -112,15 +87,15 @@ def test_split_run_equals_the_uninterrupted_one(
     out = tmp_path / "run"
     fresh(settings_for(name, demo_file, split), out).run(progress=False)
     resumed(settings_for(name, demo_file, EPISODES), out).run(progress=False)
-    assert metrics(out) == metrics(straight[name])
+    assert run_metrics(out) == run_metrics(straight[name])
     assert evals(out) == evals(straight[name])
-    assert_same(final_state(out), final_state(straight[name]))
+    assert_same_run_state(final_state(out), final_state(straight[name]))
 
 
 def test_the_configurations_exercise_what_they_claim(straight: dict[str, Path]) -> None:
     for name in ("qcsac-no-fer-wrapped", "sac-fer-wrapped"):
         # Wrapped before the split at episode 3, with the write position mid-buffer.
-        steps_at_split = int(metrics(straight[name])[2]["env_steps"])
+        steps_at_split = int(run_metrics(straight[name])[2]["env_steps"])
         assert steps_at_split > 40 and steps_at_split % 40 != 0
         assert checkpoint.load(straight[name] / CHECKPOINT)["replay"]["rows"] == 40
     for name in ("qcsac-fer", "bc-sddu"):
@@ -147,5 +122,5 @@ def test_a_stop_in_mid_episode_resumes_exactly(straight: dict[str, Path], demo_f
         trainer.run(progress=False)
     assert any(len(r["reward"]) for r in checkpoint.load(out / CHECKPOINT)["records"]), "stopped mid-episode"
     resumed(settings_for("qcsac-no-fer-wrapped", demo_file, EPISODES), out).run(progress=False)
-    assert metrics(out) == metrics(straight["qcsac-no-fer-wrapped"])
-    assert_same(final_state(out), final_state(straight["qcsac-no-fer-wrapped"]))
+    assert run_metrics(out) == run_metrics(straight["qcsac-no-fer-wrapped"])
+    assert_same_run_state(final_state(out), final_state(straight["qcsac-no-fer-wrapped"]))

@@ -6,7 +6,6 @@ their seed); a mistake in the command is one line and exit status 2 with nothing
 
 from __future__ import annotations
 
-import csv
 import json
 import shutil
 import signal
@@ -18,6 +17,7 @@ from typing import Any
 
 import pytest
 
+from conftest import run_metrics
 from qcsac.learn import trainer
 from qcsac.learn.settings import TrainSettings
 from qcsac.sweep import grid, rundir
@@ -33,8 +33,6 @@ TINY = [
 GRID = ["--methods", "sac", "--seeds", "0", "1"]
 S0, S1 = (s.name for s in grid.expand_grid(["sac"], ["full"], [0, 1], grid.parse_assignments(TINY), Path()))
 """The grid's run names (``sac-s0-`` and a digest of the tiny settings)."""
-WALL_CLOCK = ("wall_s",)
-"""metrics.csv's only wall-clock column (qcsac.learn.run_log.METRICS)."""
 
 
 def sweep(root: Path, *args: str, tiny: list[str] = TINY, summary: Path | None = None) -> tuple[int, dict[str, Any]]:
@@ -42,11 +40,6 @@ def sweep(root: Path, *args: str, tiny: list[str] = TINY, summary: Path | None =
     summary = summary or root.parent / f"{root.name}.json"
     status = sweep_main(["--root", str(root), "--json", str(summary), "--progress-every", "0", *args, "--set", *tiny])
     return status, json.loads(summary.read_text())
-
-
-def metrics(run: Path) -> list[dict[str, str]]:
-    with (run / "metrics.csv").open() as f:
-        return [{k: v for k, v in row.items() if k not in WALL_CLOCK} for row in csv.DictReader(f)]
 
 
 def by_name(summary: dict[str, Any]) -> dict[str, dict[str, Any]]:
@@ -207,12 +200,12 @@ def test_local_sweep_finishes_every_run(local_sweep: tuple[Path, int, dict[str, 
         assert run["dir"] == str(root / name) and run["args"]["seed"] == (name == S1)
         assert run["episodes"] == run["target_episodes"] == 2 and run["wall_s"] > 0
         assert (run["held_out"]["episode"], run["held_out"]["scenarios"]) == (2, 2)
-        assert len(metrics(root / name)) == 2
+        assert len(run_metrics(root / name)) == 2
         assert "new run:" in (root / name / rundir.LOG).read_text()
     assert summary["totals"] | {"wall_s": 0} == {
         "runs": 2, "finished": 2, "broken": 0, "interrupted": 0, "pending": 0, "skipped": 0, "episodes": 4, "wall_s": 0,
     }  # fmt: skip
-    assert metrics(root / S0) != metrics(root / S1), "the seed reaches the run"
+    assert run_metrics(root / S0) != run_metrics(root / S1), "the seed reaches the run"
 
 
 def test_rerun_skips_finished_runs(local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path) -> None:
@@ -230,12 +223,12 @@ def test_raising_the_target_resumes_runs_from_their_checkpoints(
 ) -> None:
     root = tmp_path / "sweep"
     shutil.copytree(local_sweep[0] / S0, root / S0)
-    before = metrics(root / S0)
+    before = run_metrics(root / S0)
     status, summary = sweep(root, "--methods", "sac", tiny=[*TINY, "episodes=3"])
     assert status == 0
     (run,) = summary["runs"]
     assert (run["name"], run["began_as"], run["state"], run["episodes"]) == (S0, "unfinished", "finished", 3)
-    assert metrics(root / S0)[:2] == before
+    assert run_metrics(root / S0)[:2] == before
     assert f"--resume {root / S0}" in (root / S0 / rundir.LOG).read_text()
     assert [r["episode"] for r in json.loads((root / S0 / "config.json").read_text())["resumes"]] == [2]
 
@@ -283,13 +276,13 @@ def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp
     (stopped,) = json.loads((tmp_path / "stopped.json").read_text())["runs"]
     assert (stopped["state"], stopped["exit_code"]) == ("interrupted", 2)
     assert rundir.begin_state(spec.out, spec.target_episodes) == "unfinished"
-    done = len(metrics(spec.out))
+    done = len(run_metrics(spec.out))
     assert done >= 1, "train checkpointed where it stopped (checkpoint_every is never reached)"
-    before = metrics(spec.out)
+    before = run_metrics(spec.out)
     status, summary = sweep(root, "--methods", "sac", tiny=[*long, f"episodes={done + 1}"])
     assert status == 0
     assert (summary["runs"][0]["began_as"], summary["runs"][0]["episodes"]) == ("unfinished", done + 1)
-    assert metrics(spec.out)[:done] == before
+    assert run_metrics(spec.out)[:done] == before
 
 
 def test_progress_view_has_a_line_per_run_and_totals(local_sweep: tuple[Path, int, dict[str, Any]]) -> None:
@@ -318,7 +311,9 @@ def test_ray_backend_gives_the_local_backends_results(
     assert status == 0 and summary["backend"] == "ray"
     for name, run in by_name(summary).items():
         assert (run["state"], run["episodes"]) == ("finished", 2)
-        assert metrics(root / name) == metrics(local_root / name), f"{name}: metrics.csv differs from the local run"
+        assert run_metrics(root / name) == run_metrics(local_root / name), (
+            f"{name}: metrics.csv differs from the local run"
+        )
         assert (root / name / "eval.jsonl").read_text() == (local_root / name / "eval.jsonl").read_text()
         assert (root / name / "policy.pt").read_bytes() == (local_root / name / "policy.pt").read_bytes()
         assert run["held_out"] == by_name(local_summary)[name]["held_out"]
