@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
-from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_scenarios, run_episodes, split_by_avoidability, summarize
+from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_scenarios, play_episodes, split_by_avoidability, summarize
 from qcsac.policy import load_policy
 from qcsac.sim import Outcome
 
@@ -102,10 +102,11 @@ def _main(argv: list[str] | None = None) -> int:
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
     labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
-    outcomes = run_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config)
-    summary = summarize(outcomes)
-    # Per-episode outcomes, so runs on the same scenarios can be compared pair by pair.
+    outcomes, returns = play_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config)
+    summary = summarize(outcomes, returns)
+    # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
     summary["episode_outcomes"] = [x.label for x in outcomes]
+    summary["episode_returns"] = [round(float(r), 4) for r in returns]
     o = summary["outcomes"]
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
     print(f"| {'policy':<24} | success rate | success | fail | " + " | ".join(failures) + " |")

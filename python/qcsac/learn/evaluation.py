@@ -27,10 +27,11 @@ Policy = Callable[[np.ndarray], np.ndarray]
 
 
 def evaluation_batch(
-    episodes: int, sim_seed: int, config: dict[str, Any] | None = None
+    episodes: int, sim_seed: int, config: dict[str, Any] | None = None, threads: int | None = None
 ) -> tuple[BatchSim, NDArray[np.float32]]:
-    """A batch whose env k is about to play test episode k of ``sim_seed``, and its observations."""
-    sim = BatchSim(episodes, seed=sim_seed, config=config)
+    """A batch whose env k is about to play test episode k of ``sim_seed``, and its observations
+    (``threads``: the simulator's, None for all cores; results do not depend on it)."""
+    sim = BatchSim(episodes, seed=sim_seed, config=config, threads=threads)
     return sim, sim.reset(seed=sim_seed)
 
 
@@ -39,37 +40,47 @@ def evaluation_scenarios(episodes: int, seed: int, config: dict[str, Any] | None
     return evaluation_batch(episodes, EVAL_SEED_BASE + seed, config)[0].scenarios()
 
 
-def run_episodes(policy: Policy, episodes: int, sim_seed: int, config: dict[str, Any] | None = None) -> list[Outcome]:
-    """The outcome of the first episode of envs 0 … episodes − 1 of ``sim_seed``."""
-    sim, obs = evaluation_batch(episodes, sim_seed, config)
+def play_episodes(
+    policy: Policy, episodes: int, sim_seed: int, config: dict[str, Any] | None = None, threads: int | None = None
+) -> tuple[list[Outcome], NDArray[np.float64]]:
+    """The outcome and the undiscounted return of the first episode of envs 0 … episodes − 1
+    of ``sim_seed``."""
+    sim, obs = evaluation_batch(episodes, sim_seed, config, threads)
     result = np.zeros(episodes, dtype=np.int8)
+    returns = np.zeros(episodes, dtype=np.float64)
     while (result == 0).any():
-        obs, _, _, _, info = sim.step(np.asarray(policy(obs), dtype=np.float32))
-        ended = (info["outcome"] != 0) & (result == 0)
+        obs, reward, _, _, info = sim.step(np.asarray(policy(obs), dtype=np.float32))
+        running = result == 0
+        returns[running] += reward[running]
+        ended = (info["outcome"] != 0) & running
         result[ended] = info["outcome"][ended]
-    return [Outcome(int(o)) for o in result]
+    return [Outcome(int(o)) for o in result], returns
 
 
-def summarize(outcomes: list[Outcome]) -> dict[str, Any]:
-    """The evaluation summary (docs/benchmark.md, interfaces): episodes, success, fail, success_rate, outcomes."""
+def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = None) -> dict[str, Any]:
+    """The evaluation summary (docs/benchmark.md, interfaces): episodes, success, fail, success_rate,
+    outcomes, and mean_return where the returns are given."""
     counts = {o.label: 0 for o in Outcome if o is not Outcome.RUNNING}
     for o in outcomes:
         counts[o.label] += 1
     success = counts["success"]
-    return {
+    summary: dict[str, Any] = {
         "episodes": len(outcomes),
         "success": success,
         "fail": len(outcomes) - success,
         "success_rate": success / len(outcomes) if outcomes else 0.0,
         "outcomes": counts,
     }
+    if returns is not None:
+        summary["mean_return"] = float(np.mean(returns)) if len(returns) else 0.0
+    return summary
 
 
 def evaluate(policy: Policy, episodes: int, seed: int, config: dict[str, Any] | None = None) -> dict[str, Any]:
     """The Table I row of ``policy`` on ``episodes`` test scenarios of evaluation seed ``seed``."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
-    return summarize(run_episodes(policy, episodes, EVAL_SEED_BASE + seed, config))
+    return summarize(*play_episodes(policy, episodes, EVAL_SEED_BASE + seed, config))
 
 
 def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_]) -> dict[str, Any]:

@@ -33,7 +33,7 @@ import torch
 
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
-from qcsac.learn.evaluation import HELD_OUT_SEED_BASE, run_episodes, summarize
+from qcsac.learn.evaluation import HELD_OUT_SEED_BASE, play_episodes, summarize
 from qcsac.learn.learner import Learner
 from qcsac.learn.run_log import RunLog, file_digest, json_digest, versions, write_json_atomic
 from qcsac.learn.sddu import initial_mean_return, offer_episode
@@ -137,7 +137,7 @@ class Trainer:
         self.settings = settings
         check_device(settings.device)
         torch.manual_seed(settings.seed)
-        self.sim = BatchSim(settings.num_envs, seed=settings.seed, config=settings.config or None)
+        self.sim = BatchSim(settings.num_envs, seed=settings.seed, config=settings.config or None, threads=1)
         n_obs, n_act = self.sim.observation_size, self.sim.action_size
         self.learner = Learner(settings, n_obs, n_act)
         self.replay = ReplayBuffer(settings.buffer_size, n_obs, n_act, settings.device)
@@ -335,7 +335,8 @@ class Trainer:
         """Deterministic actions on the fixed held-out scenarios."""
         policy = lambda obs: self.learner.act(obs, deterministic=True)  # noqa: E731
         s = self.settings
-        return summarize(run_episodes(policy, s.eval_episodes, HELD_OUT_SEED_BASE + s.seed, s.config or None))
+        # One simulator thread: a second would wait on the core another run holds.
+        return summarize(*play_episodes(policy, s.eval_episodes, HELD_OUT_SEED_BASE + s.seed, s.config or None, threads=1))
 
     def save(self) -> None:
         """Checkpoint (atomic) and the deployable policy."""
