@@ -11,7 +11,7 @@ use crate::reward::{RewardInputs, RewardTerms};
 use crate::rng::env_rng;
 use crate::scenario::{Scenario, ScenarioPin};
 use crate::sensor::RaySensor;
-use crate::vehicle::{DriverInput, VehicleState};
+use crate::vehicle::{DriverInput, SubstepMemo, VehicleState};
 use crate::world::{footprint_corners, World};
 use parry2d_f64::math::{Isometry, Vector};
 use rand_pcg::Pcg64;
@@ -160,9 +160,10 @@ impl Env {
         let x0 = self.state.x;
         let steer0 = self.state.steer_wheel_angle;
         let (mut sum_long, mut sum_lat) = (0.0, 0.0);
+        let mut memo = SubstepMemo::default();
         for _ in 0..substeps {
             let force = self.kick_force(dt);
-            self.state.substep(v, input, force, c.road.friction, dt);
+            self.state.substep_memo(v, input, force, c.road.friction, dt, &mut memo);
             sum_long += self.state.a_long;
             sum_lat += self.state.a_lat;
         }

@@ -153,6 +153,34 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// The last [`sin_cos`] argument and its result: a heading or wheel angle that did
+/// not change between sub-steps is not evaluated again (the same bits in give the
+/// same bits out, so this is exact).
+#[derive(Clone, Copy, Debug)]
+pub struct SinCosMemo {
+    bits: u64,
+    value: (f64, f64),
+}
+
+impl Default for SinCosMemo {
+    fn default() -> Self {
+        // A NaN payload no caller passes.
+        Self { bits: u64::MAX, value: (f64::NAN, f64::NAN) }
+    }
+}
+
+impl SinCosMemo {
+    /// [`sin_cos`] of `x`.
+    #[inline(always)]
+    pub fn sin_cos(&mut self, x: f64) -> (f64, f64) {
+        if x.to_bits() != self.bits {
+            self.bits = x.to_bits();
+            self.value = sin_cos(x);
+        }
+        self.value
+    }
+}
+
 /// Beyond this |x·2/π| the scalar quadrant index would saturate as an i64.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 const QUADRANT_LIMIT: f64 = 9.223_372_036_854_776e18;

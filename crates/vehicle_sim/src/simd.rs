@@ -90,6 +90,18 @@ pub fn set_simd_level(level: SimdLevel) -> SimdLevel {
     level
 }
 
+/// [`crate::fastmath::atan`] of four arguments (the car's slip angles) at
+/// [`simd_level`]: the same bits at every level.
+#[inline(always)]
+pub(crate) fn atan4(x: &[f64; 4]) -> [f64; 4] {
+    match simd_level() {
+        // SAFETY: `simd_level` is never above the detected level.
+        #[cfg(target_arch = "x86_64")]
+        SimdLevel::Avx2 => unsafe { x86::atan4_avx2(x) },
+        _ => x.map(crate::fastmath::atan),
+    }
+}
+
 /// Eight f64 lanes. The operators are the IEEE operations lane by lane; everything
 /// else is exact (bit manipulation, rounding to an integer, comparisons, selects).
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]

@@ -10,8 +10,9 @@
 
 use crate::aero::AeroParams;
 use crate::chassis::{ChassisParams, WHEELS};
-use crate::fastmath::{atan, sin_cos};
+use crate::fastmath::SinCosMemo;
 use crate::powertrain::{wheel_torques, PowertrainParams};
+use crate::simd::atan4;
 use crate::steering::SteeringParams;
 use crate::tire::{combined_forces, TireForce, TireParams};
 use crate::wheel::{advance_spin, WheelParams, WheelTorques};
@@ -94,6 +95,15 @@ pub struct VehicleState {
     pub a_lat: f64,
 }
 
+/// Sines and cosines one sub-step leaves for the next (see [`SinCosMemo`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SubstepMemo {
+    /// Of the heading.
+    pub yaw: SinCosMemo,
+    /// Of the road-wheel angle.
+    pub steer: SinCosMemo,
+}
+
 /// Tire loads and forces of one sub-step, for diagnostics and tests.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SubstepForces {
@@ -140,11 +150,25 @@ impl VehicleState {
         mu: f64,
         dt: f64,
     ) -> SubstepForces {
+        self.substep_memo(p, input, rear_lateral_force, mu, dt, &mut SubstepMemo::default())
+    }
+
+    /// [`VehicleState::substep`], reusing the sines and cosines of `memo`: a run of
+    /// sub-steps that shares one evaluates the heading's once per sub-step, not twice.
+    pub fn substep_memo(
+        &mut self,
+        p: &VehicleParams,
+        input: DriverInput,
+        rear_lateral_force: f64,
+        mu: f64,
+        dt: f64,
+        memo: &mut SubstepMemo,
+    ) -> SubstepForces {
         let c = &p.chassis;
         let radius = p.wheel.radius;
         self.steer_wheel_angle = p.steering.advance(self.steer_wheel_angle, input.steer_rate, dt);
-        let (sin_d, cos_d) = sin_cos(p.steering.road_wheel_angle(self.steer_wheel_angle));
-        let (sin_y, cos_y) = sin_cos(self.yaw);
+        let (sin_d, cos_d) = memo.steer.sin_cos(p.steering.road_wheel_angle(self.steer_wheel_angle));
+        let (sin_y, cos_y) = memo.yaw.sin_cos(self.yaw);
         let u = cos_y * self.vx + sin_y * self.vy;
         let v = -sin_y * self.vx + cos_y * self.vy;
         let r = self.yaw_rate;
@@ -153,8 +177,7 @@ impl VehicleState {
         let torques = wheel_torques(&p.powertrain, input.pedal, &self.wheel_speed, &loads, radius);
         // Slips of the four tires (wheel frame: u along the heading, w to its left).
         let mut kappa = [0.0; 4];
-        let mut alpha = [0.0; 4];
-        let mut inv_denom = [0.0; 4];
+        let mut tan_alpha = [0.0; 4];
         let mut steer = [(0.0, 1.0); 4];
         for (i, wheel) in WHEELS.iter().enumerate() {
             let (px, py) = c.wheel_position(*wheel);
@@ -162,11 +185,11 @@ impl VehicleState {
             let (cu, cv) = (u - r * py, v + r * px);
             let (wu, wv) = (co * cu + s * cv, co * cv - s * cu);
             let inv = 1.0 / wu.abs().max(p.slip.speed_floor);
-            inv_denom[i] = inv;
             kappa[i] = (radius * self.wheel_speed[i] - wu) * inv;
-            alpha[i] = atan(wv * inv);
+            tan_alpha[i] = wv * inv;
             steer[i] = (s, co);
         }
+        let alpha = atan4(&tan_alpha);
         let tires = combined_forces(&p.tire, &kappa, &alpha, &loads, mu);
         let (mut fx, mut fy, mut mz) = (0.0, 0.0, 0.0);
         for (i, wheel) in WHEELS.iter().enumerate() {
@@ -198,7 +221,7 @@ impl VehicleState {
         // one it started from: the tire force is carried to the new slip along its
         // stiffness. Against the old velocity the slip lags the body by a·dt/v, which
         // near rest sags the braking deceleration by 15% at 1 ms.
-        let (sin_y, cos_y) = sin_cos(self.yaw);
+        let (sin_y, cos_y) = memo.yaw.sin_cos(self.yaw);
         let u = cos_y * self.vx + sin_y * self.vy;
         let v = -sin_y * self.vx + cos_y * self.vy;
         let r = self.yaw_rate;

@@ -173,6 +173,16 @@ pub(crate) unsafe fn tire_forces_avx2(
     tire_forces::<Avx2x8>(p, kappa, alpha, fz, mu_road)
 }
 
+/// [`crate::fastmath::atan`] of four arguments in one AVX2 register: both halves of
+/// the eight-lane type hold the same four, so the high half's operations drop out.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn atan4_avx2(x: &[f64; 4]) -> [f64; 4] {
+    crate::fastmath::atan_lanes(Avx2x8::from_halves(x, x).same_halves()).halves().0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -236,6 +246,10 @@ mod tests {
             let x = if round % 8 == 0 { x.map(|v| if v.is_finite() { v % 1e6 } else { 0.5 }) } else { x };
             // SAFETY: AVX2 was detected above.
             let (a, (s, c)) = unsafe { (atan8(&x), sin_cos8(&x)) };
+            let a4 = unsafe { atan4_avx2(&[x[0], x[1], x[2], x[3]]) };
+            for i in 0..4 {
+                assert!(same(a4[i], atan(x[i])), "atan4({:e}): {:e} vs {:e}", x[i], a4[i], atan(x[i]));
+            }
             for i in 0..8 {
                 let (rs, rc) = sin_cos(x[i]);
                 assert!(same(a[i], atan(x[i])), "atan({:e}): {:e} vs {:e}", x[i], a[i], atan(x[i]));
