@@ -85,6 +85,9 @@ def _main(argv: list[str] | None = None) -> int:
         help="oracle label file of these scenarios (default: the cached labels, if any)",
     )
     parser.add_argument("--no-oracle", action="store_true", help="do not look for oracle labels")
+    parser.add_argument(
+        "--threads", type=int, default=None, help="simulator threads (default: all cores; results do not depend on it)"
+    )
     parser.add_argument("--video", type=Path, default=None, help="record some evaluated episodes in this folder")
     parser.add_argument("--video-episodes", type=int, default=6, help="how many, failures and successes (default: 6)")
     parser.add_argument("--video-format", choices=("mp4", "gif"), default="mp4", help="video format (default: mp4)")
@@ -92,6 +95,8 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    if args.threads is not None and args.threads < 1:
+        parser.error(f"--threads must be at least 1, got {args.threads}")
     if args.video_episodes < 1:
         parser.error(f"--video-episodes must be at least 1, got {args.video_episodes}")
     if args.video is not None and args.video.exists() and any(args.video.iterdir()):
@@ -102,7 +107,7 @@ def _main(argv: list[str] | None = None) -> int:
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
     labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
-    outcomes, returns = play_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config)
+    outcomes, returns = play_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config, args.threads)
     summary = summarize(outcomes, returns)
     # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
     summary["episode_outcomes"] = [x.label for x in outcomes]

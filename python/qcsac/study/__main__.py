@@ -1,0 +1,130 @@
+"""``python -m qcsac.study ROOT``: a seed study's numbers, intervals and figure (docs/studies.md)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from qcsac._cli import Parser, UsageError, run
+from qcsac.study.records import RunRecord, load_runs, score_file_name
+from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
+
+
+def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None) -> None:
+    """Scores the run's last policy on the test scenarios (qcsac.evaluate, with the
+    oracle's labels where cached) into its folder, noting the episodes it had trained."""
+    from qcsac import evaluate
+    from qcsac.learn.run_log import write_json_atomic
+
+    out = run_.path / score_file_name(seed, episodes)
+    tmp = out.with_suffix(".tmp")
+    argv = [str(run_.path), "--episodes", str(episodes), "--seed", str(seed), "--json", str(tmp)]
+    if run_.settings.get("config"):
+        argv += ["--config", json.dumps(run_.settings["config"])]
+    if threads is not None:
+        argv += ["--threads", str(threads)]
+    print(f"evaluating {run_.name} ({run_.episodes} episodes trained) on {episodes} test scenarios", flush=True)
+    if evaluate._main(argv) != 0:
+        raise UsageError(f"evaluating {run_.path} failed")
+    summary = json.loads(tmp.read_text()) | {"run_episodes": run_.episodes, "eval_seed": seed}
+    write_json_atomic(out, summary)
+    tmp.unlink()
+
+
+def _percent(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f}%"
+
+
+def _interval(pooled: dict[str, Any] | None) -> str:
+    if pooled is None:
+        return "–"
+    lo, hi = pooled["ci95"]
+    return f"{100 * pooled['rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] ({pooled['success']}/{pooled['episodes']})"
+
+
+def table(summaries: list[GroupSummary]) -> str:
+    """The groups as a Markdown table."""
+    head = (
+        "| group | seeds | episodes | env steps | train h | per run | test success, 95% CI | among avoidable, 95% CI "
+        "| success per train h |\n|---|---|---|---|---|---|---|---|---|"
+    )
+    rows = [
+        f"| {s.label} | {' '.join(map(str, s.seeds))} | {s.episodes:.0f} | {s.env_steps:,.0f} | {s.wall_h:.2f} | "
+        f"{' '.join(_percent(x) for x in s.per_run)} | {_interval(s.test)} | {_interval(s.among_avoidable)} | "
+        f"{'–' if s.success_per_hour is None else f'{100 * s.success_per_hour:.1f}%/h'} |"
+        for s in summaries
+    ]
+    return "\n".join([head, *rows])
+
+
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog="python -m qcsac.study", description=__doc__)
+    parser.add_argument("root", type=Path, help="a folder of run folders (a sweep's --root), or one run folder")
+    parser.add_argument(
+        "--by",
+        nargs="+",
+        default=None,
+        metavar="KEY",
+        help="group by these settings (default: those that differ, the seed apart)",
+    )
+    parser.add_argument(
+        "--evaluate",
+        type=int,
+        default=None,
+        metavar="N",
+        help="first score every run not yet scored on N test scenarios",
+    )
+    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the test scenarios (default: 0)")
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=500,
+        help="test scenarios of the scores to read, without --evaluate (default: 500)",
+    )
+    parser.add_argument(
+        "--threads", type=int, default=None, help="simulator threads of --evaluate (default: all cores)"
+    )
+    parser.add_argument("--plot", type=Path, default=None, help="write the curves figure here (.png, .pdf, .svg)")
+    parser.add_argument("--title", default=None, help="the figure's title")
+    parser.add_argument("--json", type=Path, default=None, help="write the groups' numbers here")
+    args = parser.parse_args(argv)
+    episodes = args.evaluate if args.evaluate is not None else args.episodes
+    if episodes < 1:
+        parser.error(f"the test scenarios must be at least 1, got {episodes}")
+    runs = load_runs(args.root, args.eval_seed, episodes)
+    if args.evaluate is not None:
+        for r in runs:
+            if r.test is None and not r.finished:
+                print(f"not evaluating {r.name}: still training ({r.episodes} of {r.settings['episodes']} episodes)")
+            elif r.test is None:
+                evaluate_run(r, episodes, args.eval_seed, args.threads)
+        runs = load_runs(args.root, args.eval_seed, episodes)
+    groups = group_runs(runs, args.by)
+    summaries = summarize_groups(groups)
+    print(table(summaries))
+    if args.plot is not None:
+        from qcsac.study.figure import plot_curves
+
+        plot_curves(groups, args.plot, args.title)
+        print(f"figure: {args.plot}")
+    if args.json is not None:
+        report = {
+            "root": str(args.root),
+            "eval_seed": args.eval_seed,
+            "test_episodes": episodes,
+            "groups": [s.to_dict() for s in summaries],
+        }
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: user mistakes are one line on stderr and exit status 2."""
+    return run(_main, argv, "python -m qcsac.study")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

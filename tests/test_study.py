@@ -1,0 +1,108 @@
+"""qcsac.study: Wilson intervals against hand-computed values, grouping by the settings
+runs differ in, pooled counts, stale scores, and the command end to end (two real tiny
+training runs scored by qcsac.evaluate, figure and JSON written)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from qcsac.study import group_runs, load_runs, summarize_groups, wilson_interval
+from qcsac.study.__main__ import main as study_main
+from qcsac.study.records import score_file_name
+from qcsac.train import main as train_main
+
+
+def test_wilson_interval_matches_hand_computation() -> None:
+    # 0/10: the interval is [0, z²/(n + z²)].
+    z2 = 1.959963984540054**2
+    assert wilson_interval(0, 10) == pytest.approx((0.0, z2 / (10 + z2)), abs=1e-12)
+    # 5/10: symmetric about 1/2, half-width z·sqrt(n/4 + z²/4)/(n + z²).
+    half = math.sqrt(z2) * math.sqrt(10 / 4 + z2 / 4) / (10 + z2)
+    assert wilson_interval(5, 10) == pytest.approx((0.5 - half, 0.5 + half), abs=1e-12)
+    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)  # the textbook value
+    lo, hi = wilson_interval(71, 500)
+    assert lo < 71 / 500 < hi and hi - lo < 0.07
+    assert wilson_interval(10, 10)[1] == 1.0 and wilson_interval(10, 10)[0] > 0.7
+    for bad in [(1, 0), (-1, 10), (11, 10)]:
+        with pytest.raises(ValueError, match="must be"):
+            wilson_interval(*bad)
+
+
+def fake_run(root: Path, name: str, seed: int, precision: str, success: int, trained: int = 100) -> Path:
+    """A run folder as train writes it, with a test score of ``success``/50."""
+    run = root / name
+    run.mkdir(parents=True)
+    settings = {"seed": seed, "precision": precision, "hidden": 64, "episodes": 100, "eval_every": 50}
+    (run / "config.json").write_text(json.dumps({"settings": settings}))
+    with (run / "metrics.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["episode", "env_steps", "wall_s"])
+        for ep in range(1, 101):
+            w.writerow([ep, 10 * ep, 36.0 * ep])
+    (run / "eval.jsonl").write_text(
+        "".join(json.dumps({"episode": ep, "success_rate": ep / 1000, "mean_return": -ep}) + "\n" for ep in (50, 100))
+    )
+    score = {"episodes": 50, "success": success, "success_rate": success / 50, "run_episodes": trained,
+             "oracle": {"avoidable": 40, "success_on_avoidable": success}}  # fmt: skip
+    (run / score_file_name(0, 50)).write_text(json.dumps(score))
+    return run
+
+
+def test_runs_group_by_what_differs_and_pool_their_scores(tmp_path: Path) -> None:
+    fake_run(tmp_path, "a", 0, "fp32", 5)
+    fake_run(tmp_path, "b", 1, "fp32", 15)
+    fake_run(tmp_path, "c", 0, "bf16", 10)
+    fake_run(tmp_path, "d", 1, "bf16", 20, trained=60)  # scored before it trained on: stale
+    runs = load_runs(tmp_path, eval_seed=0, eval_episodes=50)
+    assert [r.name for r in runs] == ["a", "b", "c", "d"] and runs[3].test is None
+    groups = group_runs(runs)
+    assert list(groups) == ["precision=fp32", "precision=bf16"], "hidden and seed are no factors here"
+    fp32, bf16 = summarize_groups(groups)
+    assert fp32.test is not None and fp32.test["success"] == 20 and fp32.test["episodes"] == 100
+    assert fp32.test["ci95"] == pytest.approx(list(wilson_interval(20, 100)))
+    assert fp32.among_avoidable is not None and fp32.among_avoidable["episodes"] == 80
+    assert fp32.wall_h == pytest.approx(1.0) and fp32.env_steps == 1000
+    # success per training hour: the mean of 10% / 1 h and 30% / 1 h
+    assert fp32.success_per_hour == pytest.approx(0.2)
+    assert fp32.last_held_out == pytest.approx(0.1)
+    assert bf16.test is None and bf16.per_run == [0.2, None], "a group with an unscored run has no pooled score"
+    assert list(group_runs(runs, ["hidden"])) == ["hidden=64"]
+    with pytest.raises(ValueError, match="lr"):
+        group_runs(runs, ["lr"])
+
+
+def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
+    tiny = ["--hidden", "16", "--batch-size", "32", "--demo-batch-size", "32", "--learning-starts", "32",
+            "--buffer-size", "2000", "--eval-every", "1", "--eval-episodes", "4", "--episodes", "2"]  # fmt: skip
+    for seed in (0, 1):
+        assert train_main(["--method", "sac", "--seed", str(seed), *tiny, "--out", str(tmp_path / f"s{seed}")]) == 0
+    assert (
+        train_main(["--method", "sac", "--seed", "0", "--precision", "bf16", *tiny, "--out", str(tmp_path / "b0")]) == 0
+    )
+    figure, report = tmp_path / "fig.png", tmp_path / "study.json"
+    argv = [str(tmp_path), "--evaluate", "6", "--threads", "1", "--plot", str(figure), "--json", str(report)]
+    assert study_main(argv) == 0
+    assert figure.stat().st_size > 10_000
+    data = json.loads(report.read_text())
+    assert [g["label"] for g in data["groups"]] == ["precision=bf16", "precision=fp32"]
+    fp32 = data["groups"][1]
+    assert fp32["seeds"] == [0, 1] and fp32["test"]["episodes"] == 12
+    score = json.loads((tmp_path / "s0" / score_file_name(0, 6)).read_text())
+    assert score["run_episodes"] == 2 and len(score["episode_outcomes"]) == 6
+    # Scores are kept: a second study evaluates nothing and reads the same numbers.
+    before = (tmp_path / "s0" / score_file_name(0, 6)).stat().st_mtime_ns
+    assert study_main([str(tmp_path), "--evaluate", "6", "--json", str(report)]) == 0
+    assert (tmp_path / "s0" / score_file_name(0, 6)).stat().st_mtime_ns == before
+    assert json.loads(report.read_text())["groups"] == data["groups"]
+
+
+def test_study_mistakes_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert study_main([str(tmp_path / "nowhere")]) == 2
+    assert study_main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "is not a folder" in err[0] and "holds no run folders" in err[1]
