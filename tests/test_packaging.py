@@ -95,7 +95,8 @@ def test_extras() -> None:
 def test_console_scripts() -> None:
     scripts = PYPROJECT["project"]["scripts"]
     assert set(scripts) == {
-        f"qcsac-{n}" for n in ("train", "evaluate", "demos", "render", "rollout", "bench", "drive", "oracle", "sweep")
+        f"qcsac-{n}"
+        for n in ("train", "evaluate", "demos", "render", "rollout", "bench", "drive", "oracle", "sweep", "study")
     }
     for name, target in scripts.items():
         module, _, function = target.partition(":")

@@ -101,6 +101,21 @@ def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
     assert json.loads(report.read_text())["groups"] == data["groups"]
 
 
+def test_where_keeps_the_matching_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    fake_run(tmp_path, "a", 0, "fp32", 5)
+    fake_run(tmp_path, "b", 0, "bf16", 10)
+    report = tmp_path / "s.json"
+    assert study_main([str(tmp_path), "--episodes", "50", "--where", "precision=bf16", "--json", str(report)]) == 0
+    assert [g["runs"] for g in json.loads(report.read_text())["groups"]] == [["b"]]
+    assert study_main([str(tmp_path), "--episodes", "50", "--where", "hidden=64", "--json", str(report)]) == 0
+    assert [g["runs"] for g in json.loads(report.read_text())["groups"]] == [["a"], ["b"]]
+    assert study_main([str(tmp_path), "--where", "hidden=32"]) == 2
+    assert study_main([str(tmp_path), "--where", "width=32"]) == 2
+    assert study_main([str(tmp_path), "--where", "hidden"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "no run matches" in err[0] and "no run has the setting 'width'" in err[1] and "KEY=VALUE" in err[2]
+
+
 def test_study_mistakes_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert study_main([str(tmp_path / "nowhere")]) == 2
     assert study_main([str(tmp_path)]) == 2

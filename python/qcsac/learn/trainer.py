@@ -336,7 +336,8 @@ class Trainer:
         policy = lambda obs: self.learner.act(obs, deterministic=True)  # noqa: E731
         s = self.settings
         # One simulator thread: a second would wait on the core another run holds.
-        return summarize(*play_episodes(policy, s.eval_episodes, HELD_OUT_SEED_BASE + s.seed, s.config or None, threads=1))
+        seed = HELD_OUT_SEED_BASE + s.seed
+        return summarize(*play_episodes(policy, s.eval_episodes, seed, s.config or None, threads=1))
 
     def save(self) -> None:
         """Checkpoint (atomic) and the deployable policy."""

@@ -33,6 +33,36 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     tmp.unlink()
 
 
+def parse_where(pairs: list[str]) -> dict[str, str]:
+    """``KEY=VALUE`` filters as a dict."""
+    where = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise UsageError(f"--where takes KEY=VALUE, got {pair!r}")
+        where[key] = value
+    return where
+
+
+def _matches(setting: Any, value: str) -> bool:
+    """A setting equals a command-line value: as JSON (256, true, "bf16"), or as text."""
+    try:
+        return bool(setting == json.loads(value))
+    except json.JSONDecodeError:
+        return str(setting) == value
+
+
+def select(runs: list[RunRecord], where: dict[str, str]) -> list[RunRecord]:
+    """The runs whose settings match every ``where`` filter (none left is a mistake)."""
+    for key in where:
+        if all(key not in r.settings for r in runs):
+            raise UsageError(f"--where {key}: no run has the setting {key!r}")
+    kept = [r for r in runs if all(_matches(r.settings.get(k), v) for k, v in where.items())]
+    if not kept:
+        raise UsageError("--where " + " ".join(f"{k}={v}" for k, v in where.items()) + ": no run matches")
+    return kept
+
+
 def _percent(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:.1f}%"
 
@@ -76,6 +106,13 @@ def _main(argv: list[str] | None = None) -> int:
         metavar="N",
         help="first score every run not yet scored on N test scenarios",
     )
+    parser.add_argument(
+        "--where",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="only the runs with these settings (hidden=256 precision=bf16)",
+    )
     parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the test scenarios (default: 0)")
     parser.add_argument(
         "--episodes",
@@ -93,14 +130,15 @@ def _main(argv: list[str] | None = None) -> int:
     episodes = args.evaluate if args.evaluate is not None else args.episodes
     if episodes < 1:
         parser.error(f"the test scenarios must be at least 1, got {episodes}")
-    runs = load_runs(args.root, args.eval_seed, episodes)
+    where = parse_where(args.where)
+    runs = select(load_runs(args.root, args.eval_seed, episodes), where)
     if args.evaluate is not None:
         for r in runs:
             if r.test is None and not r.finished:
                 print(f"not evaluating {r.name}: still training ({r.episodes} of {r.settings['episodes']} episodes)")
             elif r.test is None:
                 evaluate_run(r, episodes, args.eval_seed, args.threads)
-        runs = load_runs(args.root, args.eval_seed, episodes)
+        runs = select(load_runs(args.root, args.eval_seed, episodes), where)
     groups = group_runs(runs, args.by)
     summaries = summarize_groups(groups)
     print(table(summaries))
