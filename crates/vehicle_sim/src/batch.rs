@@ -11,7 +11,7 @@ use crate::error::{invalid, Result, SimError};
 use crate::outcome::Outcome;
 use crate::scenario::ScenarioPin;
 use crate::sensor::RaySensor;
-use rayon::prelude::*;
+use crate::workers::Workers;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -98,7 +98,7 @@ pub struct BatchSim {
     /// Per env, as the last step left it when that step ended its episode (the
     /// autoreset replaced `envs[i]`); `None` for envs that ran on.
     ended: Vec<Option<Env>>,
-    pool: Option<rayon::ThreadPool>,
+    workers: Workers,
 }
 
 impl BatchSim {
@@ -111,19 +111,13 @@ impl BatchSim {
         let config = Arc::new(config);
         let sensor = Arc::new(RaySensor::new(&config.sensor));
         let envs = (0..num_envs).map(|i| Env::with_shared(Arc::clone(&config), Arc::clone(&sensor), seed, i)).collect();
-        Ok(Self { config, envs, pins: vec![None; num_envs], ended: vec![None; num_envs], pool: None })
+        Ok(Self { config, envs, pins: vec![None; num_envs], ended: vec![None; num_envs], workers: Workers::Global })
     }
 
-    /// Steps on a dedicated pool of `threads` threads instead of rayon's global pool.
+    /// Steps on `threads` threads of its own (the caller's and `threads − 1` workers)
+    /// instead of rayon's global pool.
     pub fn with_threads(mut self, threads: usize) -> Result<Self> {
-        if threads == 0 {
-            return Err(invalid("threads", "must be at least 1"));
-        }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| invalid("threads", e.to_string()))?;
-        self.pool = Some(pool);
+        self.workers = Workers::own(threads)?;
         Ok(self)
     }
 
@@ -169,15 +163,14 @@ impl BatchSim {
         }
         self.pins = pins;
         self.ended.iter_mut().for_each(|e| *e = None);
-        let Self { envs, pins, pool, .. } = self;
-        in_pool(pool.as_ref(), || {
-            envs.par_iter_mut().zip(pins.par_iter()).zip(obs.par_chunks_mut(k)).for_each(|((env, pin), o)| {
-                if let Some(seed) = seed {
-                    env.reseed(seed);
-                }
-                env.reset_validated(pin.as_ref());
-                o.copy_from_slice(env.observation());
-            })
+        let Self { envs, pins, workers, .. } = self;
+        let items: Vec<_> = envs.iter_mut().zip(pins.iter()).zip(obs.chunks_mut(k)).collect();
+        workers.for_each(items, |((env, pin), o)| {
+            if let Some(seed) = seed {
+                env.reseed(seed);
+            }
+            env.reset_validated(pin.as_ref());
+            o.copy_from_slice(env.observation());
         });
         Ok(())
     }
@@ -198,7 +191,7 @@ impl BatchSim {
         if let Some(bad) = actions.iter().position(|a| !a.is_finite()) {
             return Err(SimError::NonFiniteAction { env: bad / ACTION_SIZE, component: bad % ACTION_SIZE });
         }
-        let Self { envs, pins, pool, ended, .. } = self;
+        let Self { envs, pins, workers, ended, .. } = self;
         let StepOutputs { obs, reward, terminated, truncated, outcome, final_obs, reward_terms } = out;
         let rows: Vec<Row<'_>> = envs
             .iter_mut()
@@ -216,19 +209,7 @@ impl BatchSim {
                 },
             )
             .collect();
-        match pool {
-            // One thread or one env: run on the caller's thread; waking a pool would
-            // cost more than a small batch's step.
-            Some(pool) if pool.current_num_threads() == 1 => rows.into_iter().for_each(Row::step),
-            _ if n == 1 => rows.into_iter().for_each(Row::step),
-            Some(pool) => {
-                // A few contiguous blocks per thread: each thread's envs stay in its own
-                // cache and work stealing only evens out the tail.
-                let chunk = (n / (4 * pool.current_num_threads())).max(1);
-                pool.install(|| rows.into_par_iter().with_min_len(chunk).for_each(Row::step))
-            }
-            None => rows.into_par_iter().for_each(Row::step),
-        }
+        workers.for_each(rows, Row::step);
         Ok(())
     }
 
@@ -292,14 +273,6 @@ impl Row<'_> {
             self.env.reset_validated(self.pin.as_ref());
         }
         self.obs.copy_from_slice(self.env.observation());
-    }
-}
-
-/// Runs `work` on `pool`, or on rayon's global pool without one.
-fn in_pool<R: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> R + Send) -> R {
-    match pool {
-        Some(pool) => pool.install(work),
-        None => work(),
     }
 }
 

@@ -47,6 +47,7 @@ pub mod steering;
 pub mod tire;
 pub mod vehicle;
 pub mod wheel;
+mod workers;
 pub mod world;
 
 pub use batch::{BatchSim, BatchSnapshot, StepBuffers, StepOutputs};
