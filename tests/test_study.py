@@ -33,11 +33,13 @@ def test_wilson_interval_matches_hand_computation() -> None:
             wilson_interval(*bad)
 
 
-def fake_run(root: Path, name: str, seed: int, precision: str, success: int, trained: int = 100) -> Path:
+def fake_run(
+    root: Path, name: str, seed: int, precision: str, success: int, trained: int = 100, hidden: int = 64
+) -> Path:
     """A run folder as train writes it, with a test score of ``success``/50."""
     run = root / name
     run.mkdir(parents=True)
-    settings = {"seed": seed, "precision": precision, "hidden": 64, "episodes": 100, "eval_every": 50}
+    settings = {"seed": seed, "precision": precision, "hidden": hidden, "episodes": 100, "eval_every": 50}
     (run / "config.json").write_text(json.dumps({"settings": settings}))
     with (run / "metrics.csv").open("w", newline="") as f:
         w = csv.writer(f)
@@ -61,8 +63,8 @@ def test_runs_group_by_what_differs_and_pool_their_scores(tmp_path: Path) -> Non
     runs = load_runs(tmp_path, eval_seed=0, eval_episodes=50)
     assert [r.name for r in runs] == ["a", "b", "c", "d"] and runs[3].test is None
     groups = group_runs(runs)
-    assert list(groups) == ["precision=fp32", "precision=bf16"], "hidden and seed are no factors here"
-    fp32, bf16 = summarize_groups(groups)
+    assert list(groups) == ["precision=bf16", "precision=fp32"], "hidden and seed are no factors here"
+    bf16, fp32 = summarize_groups(groups)
     assert fp32.test is not None and fp32.test["success"] == 20 and fp32.test["episodes"] == 100
     assert fp32.test["ci95"] == pytest.approx(list(wilson_interval(20, 100)))
     assert fp32.among_avoidable is not None and fp32.among_avoidable["episodes"] == 80
@@ -74,6 +76,12 @@ def test_runs_group_by_what_differs_and_pool_their_scores(tmp_path: Path) -> Non
     assert list(group_runs(runs, ["hidden"])) == ["hidden=64"]
     with pytest.raises(ValueError, match="lr"):
         group_runs(runs, ["lr"])
+
+
+def test_groups_are_ordered_by_value(tmp_path: Path) -> None:
+    for width in (128, 256, 64):
+        fake_run(tmp_path, f"w{width}", 0, "fp32", 5, hidden=width)
+    assert list(group_runs(load_runs(tmp_path, 0, 50))) == ["hidden=64", "hidden=128", "hidden=256"]
 
 
 def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
@@ -108,7 +116,7 @@ def test_where_keeps_the_matching_runs(tmp_path: Path, capsys: pytest.CaptureFix
     assert study_main([str(tmp_path), "--episodes", "50", "--where", "precision=bf16", "--json", str(report)]) == 0
     assert [g["runs"] for g in json.loads(report.read_text())["groups"]] == [["b"]]
     assert study_main([str(tmp_path), "--episodes", "50", "--where", "hidden=64", "--json", str(report)]) == 0
-    assert [g["runs"] for g in json.loads(report.read_text())["groups"]] == [["a"], ["b"]]
+    assert [g["runs"] for g in json.loads(report.read_text())["groups"]] == [["b"], ["a"]], "bf16 before fp32"
     assert study_main([str(tmp_path), "--where", "hidden=32"]) == 2
     assert study_main([str(tmp_path), "--where", "width=32"]) == 2
     assert study_main([str(tmp_path), "--where", "hidden"]) == 2

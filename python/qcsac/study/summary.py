@@ -22,13 +22,19 @@ def factors(runs: list[RunRecord]) -> list[str]:
 
 def group_runs(runs: list[RunRecord], keys: list[str] | None = None) -> dict[str, list[RunRecord]]:
     """Runs by their values of ``keys`` (default: :func:`factors`), labelled
-    ``key=value ...`` ("all" when nothing differs), in the order the runs come."""
+    ``key=value ...`` ("all" when nothing differs), ordered by those values (numbers
+    as numbers), each group's runs in the order they come."""
     keys = factors(runs) if keys is None else keys
     unknown = [k for k in keys if all(k not in r.settings for r in runs)]
     if unknown:
         raise ValueError(f"no run has the setting {unknown[0]!r}")
+
+    def order(r: RunRecord) -> tuple[tuple[int, float, str], ...]:
+        values = [r.settings.get(k) for k in keys]
+        return tuple((0, float(v), "") if isinstance(v, (int, float)) else (1, 0.0, repr(v)) for v in values)
+
     groups: dict[str, list[RunRecord]] = {}
-    for r in runs:
+    for r in sorted(runs, key=order):
         label = " ".join(f"{k}={r.settings.get(k)}" for k in keys) or "all"
         groups.setdefault(label, []).append(r)
     return groups
