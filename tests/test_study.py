@@ -14,6 +14,7 @@ import pytest
 from qcsac.study import group_runs, load_runs, summarize_groups, wilson_interval
 from qcsac.study.__main__ import main as study_main
 from qcsac.study.records import score_file_name
+from qcsac.study.stats import iqm_interval
 from qcsac.train import main as train_main
 
 
@@ -31,6 +32,19 @@ def test_wilson_interval_matches_hand_computation() -> None:
     for bad in [(1, 0), (-1, 10), (11, 10)]:
         with pytest.raises(ValueError, match="must be"):
             wilson_interval(*bad)
+
+
+def test_iqm_over_runs_trims_a_quarter_each_side() -> None:
+    pytest.importorskip("rliable.library")
+    # Four runs: the IQM drops the lowest and the highest and averages 0.1 and 0.2.
+    est = iqm_interval([0.0, 0.1, 0.2, 1.0])
+    assert est["iqm"] == pytest.approx(0.15) and est["runs"] == 4
+    lo, hi = est["ci95"]
+    assert 0.0 <= lo <= 0.15 <= hi <= 1.0 and hi > lo
+    assert iqm_interval([0.0, 0.1, 0.2, 1.0]) == est, "seeded: the same interval every time"
+    assert iqm_interval([0.3, 0.3, 0.3]) == {"iqm": pytest.approx(0.3), "ci95": [pytest.approx(0.3)] * 2, "runs": 3}
+    with pytest.raises(ValueError, match="at least 3 runs"):
+        iqm_interval([0.1, 0.2])
 
 
 def fake_run(
@@ -82,6 +96,9 @@ def test_groups_are_ordered_by_value(tmp_path: Path) -> None:
     for width in (128, 256, 64):
         fake_run(tmp_path, f"w{width}", 0, "fp32", 5, hidden=width)
     assert list(group_runs(load_runs(tmp_path, 0, 50))) == ["hidden=64", "hidden=128", "hidden=256"]
+    (pooled,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
+    if pooled.iqm is not None:  # with rliable: three runs of 10% each
+        assert pooled.iqm["iqm"] == pytest.approx(0.1) and pooled.iqm["runs"] == 3
 
 
 def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:

@@ -74,16 +74,23 @@ def _interval(pooled: dict[str, Any] | None) -> str:
     return f"{100 * pooled['rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}] ({pooled['success']}/{pooled['episodes']})"
 
 
+def _iqm(iqm: dict[str, Any] | None) -> str:
+    if iqm is None:
+        return "–"
+    lo, hi = iqm["ci95"]
+    return f"{100 * iqm['iqm']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
 def table(summaries: list[GroupSummary]) -> str:
     """The groups as a Markdown table."""
     head = (
         "| group | seeds | episodes | env steps | train h | per run | test success, 95% CI | among avoidable, 95% CI "
-        "| success per train h |\n|---|---|---|---|---|---|---|---|---|"
+        "| success per train h | IQM over runs, 95% CI |\n|---|---|---|---|---|---|---|---|---|---|"
     )
     rows = [
         f"| {s.label} | {' '.join(map(str, s.seeds))} | {s.episodes:.0f} | {s.env_steps:,.0f} | {s.wall_h:.2f} | "
         f"{' '.join(_percent(x) for x in s.per_run)} | {_interval(s.test)} | {_interval(s.among_avoidable)} | "
-        f"{'–' if s.success_per_hour is None else f'{100 * s.success_per_hour:.1f}%/h'} |"
+        f"{'–' if s.success_per_hour is None else f'{100 * s.success_per_hour:.1f}%/h'} | {_iqm(s.iqm)} |"
         for s in summaries
     ]
     return "\n".join([head, *rows])

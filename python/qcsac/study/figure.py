@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from qcsac.extras import require
 from qcsac.study.records import RunRecord
 
 STYLES = ("-", "--", ":", "-.")
@@ -13,8 +14,7 @@ def plot_curves(groups: dict[str, list[RunRecord]], out: Path, title: str | None
     """Three panels, a colour per group and a line style per seed: held-out success
     rate and mean return against training episodes, and success against training
     wall-clock hours (what a budget buys)."""
-    import matplotlib
-
+    matplotlib = require("matplotlib", "study", "the study's figure")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import math
+import warnings
+from typing import Any
+
+from qcsac.extras import require
 
 # Two-sided 95%: the standard normal's 97.5% quantile.
 Z95 = 1.959963984540054
@@ -24,3 +28,30 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
     lo = 0.0 if successes == 0 else max(0.0, centre - half)
     hi = 1.0 if successes == trials else min(1.0, centre + half)
     return lo, hi
+
+
+def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """The interquartile mean of per-run scores with rliable's percentile-bootstrap 95%
+    interval over runs (Agarwal et al. 2021, "Deep RL at the edge of the statistical
+    precipice"): the estimate that carries the seed-to-seed variance a pooled count
+    leaves out. Seeded, so a study reports the same interval every time."""
+    if len(scores) < 3:
+        raise ValueError(f"an interval over runs needs at least 3 runs, got {len(scores)}")
+    np = require("numpy", "study", "rliable's interval")
+    library = require("rliable.library", "study", "the interval over runs")
+    rl_metrics = require("rliable.metrics", "study", "the interval over runs")
+    table = {"runs": np.asarray(scores, dtype=np.float64).reshape(-1, 1)}
+    with warnings.catch_warnings():
+        # rliable hands arch a RandomState, which arch has deprecated; the draws are the same.
+        warnings.filterwarnings("ignore", category=FutureWarning, module="arch")
+        point, ci = library.get_interval_estimates(
+            table,
+            lambda x: np.array([rl_metrics.aggregate_iqm(x)]),
+            reps=reps,
+            random_state=np.random.RandomState(seed),
+        )
+    return {
+        "iqm": float(point["runs"][0]),
+        "ci95": [float(ci["runs"][0, 0]), float(ci["runs"][1, 0])],
+        "runs": len(scores),
+    }

@@ -5,9 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from qcsac.extras import available
 from qcsac.learn.settings import RESUMABLE
 from qcsac.study.records import RunRecord
-from qcsac.study.stats import wilson_interval
+from qcsac.study.stats import iqm_interval, wilson_interval
 
 # Settings that never make runs different experiments: the seed (what a group
 # pools over), what a resume may change, and what the learner derives from others.
@@ -44,7 +45,9 @@ def group_runs(runs: list[RunRecord], keys: list[str] | None = None) -> dict[str
 class GroupSummary:
     """One group's numbers. Success counts pool the group's test episodes; the
     interval is Wilson's 95% on the pooled count (it treats the seeds' episodes as
-    one sample, so it leaves out seed-to-seed variance: read it beside ``per_run``)."""
+    one sample, so it leaves out seed-to-seed variance: read it beside ``per_run``).
+    With three or more scored runs and rliable installed, ``iqm`` is the interquartile
+    mean of the runs' success with a bootstrap interval over runs, which holds it."""
 
     label: str
     runs: list[str]
@@ -57,6 +60,7 @@ class GroupSummary:
     test: dict[str, Any] | None = None
     among_avoidable: dict[str, Any] | None = None
     success_per_hour: float | None = None
+    iqm: dict[str, Any] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -90,6 +94,8 @@ def summarize_group(label: str, runs: list[RunRecord]) -> GroupSummary:
             s.among_avoidable = _pooled(
                 sum(t["oracle"]["success_on_avoidable"] for t in done), sum(t["oracle"]["avoidable"] for t in done)
             )
+        if n >= 3 and available("rliable.library"):
+            s.iqm = iqm_interval([t["success_rate"] for t in done])
         hours = [r.wall_s / 3600 for r in runs]
         if all(h > 0 for h in hours):
             s.success_per_hour = sum(t["success_rate"] / h for t, h in zip(done, hours)) / n
