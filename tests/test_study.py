@@ -9,6 +9,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from qcsac.study import group_runs, load_runs, summarize_groups, wilson_interval
@@ -42,9 +43,10 @@ def test_iqm_over_runs_trims_a_quarter_each_side() -> None:
     lo, hi = est["ci95"]
     assert 0.0 <= lo <= 0.15 <= hi <= 1.0 and hi > lo
     assert iqm_interval([0.0, 0.1, 0.2, 1.0]) == est, "seeded: the same interval every time"
-    assert iqm_interval([0.3, 0.3, 0.3]) == {"iqm": pytest.approx(0.3), "ci95": [pytest.approx(0.3)] * 2, "runs": 3}
-    with pytest.raises(ValueError, match="at least 3 runs"):
-        iqm_interval([0.1, 0.2])
+    same = iqm_interval([0.3, 0.3, 0.3, 0.3])
+    assert same["iqm"] == pytest.approx(0.3) and same["ci95"] == [pytest.approx(0.3)] * 2
+    with pytest.raises(ValueError, match="at least 4 runs"):
+        iqm_interval([0.1, 0.2, 0.3])
 
 
 def fake_run(
@@ -64,7 +66,7 @@ def fake_run(
         "".join(json.dumps({"episode": ep, "success_rate": ep / 1000, "mean_return": -ep}) + "\n" for ep in (50, 100))
     )
     score = {"episodes": 50, "success": success, "success_rate": success / 50, "run_episodes": trained,
-             "oracle": {"avoidable": 40, "success_on_avoidable": success}}  # fmt: skip
+             "policy_sha256": None, "oracle": {"avoidable": 40, "success_on_avoidable": success}}  # fmt: skip
     (run / score_file_name(0, 50)).write_text(json.dumps(score))
     return run
 
@@ -96,9 +98,40 @@ def test_groups_are_ordered_by_value(tmp_path: Path) -> None:
     for width in (128, 256, 64):
         fake_run(tmp_path, f"w{width}", 0, "fp32", 5, hidden=width)
     assert list(group_runs(load_runs(tmp_path, 0, 50))) == ["hidden=64", "hidden=128", "hidden=256"]
-    (pooled,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
-    if pooled.iqm is not None:  # with rliable: three runs of 10% each
-        assert pooled.iqm["iqm"] == pytest.approx(0.1) and pooled.iqm["runs"] == 3
+    (three,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
+    assert three.iqm is None, "three runs are too few for an interval over runs"
+    pytest.importorskip("rliable.library")
+    fake_run(tmp_path, "w32", 1, "fp32", 10, hidden=32)
+    (four,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
+    assert four.iqm is not None and four.iqm["iqm"] == pytest.approx(0.1) and four.iqm["runs"] == 4
+
+
+def test_a_score_counts_only_for_the_weights_and_episodes_it_scored(tmp_path: Path) -> None:
+    run = fake_run(tmp_path, "a", 0, "fp32", 5)
+    assert load_runs(tmp_path, 0, 50)[0].test is not None
+    (run / "policy.pt").write_bytes(b"retrained with --force")
+    assert load_runs(tmp_path, 0, 50)[0].test is None, "other weights than the ones scored"
+    (run / "policy.pt").unlink()
+    with (run / "metrics.csv").open("a") as f:
+        f.write("101,1010")  # a row still being written
+    record = load_runs(tmp_path, 0, 50)[0]
+    assert record.episodes == 100 and record.test is not None
+    assert [p.episode for p in record.curve] == [50, 100]
+
+
+def test_still_training_and_foreign_files_are_not_scored(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    fake_run(tmp_path, "a", 0, "fp32", 5, trained=40)  # stale score: would be scored again
+    (tmp_path / "a" / "config.json").write_text(
+        json.dumps({"settings": {"seed": 0, "precision": "fp32", "hidden": 64, "episodes": 200}})
+    )
+    assert study_main([str(tmp_path), "--evaluate", "50"]) == 0
+    assert "not scoring a: still training (100 of 200 episodes)" in capsys.readouterr().err
+    fake_run(tmp_path, "b", 0, "bf16", 5)
+    users = tmp_path / "b" / score_file_name(0, 50)
+    users.write_text(json.dumps({"episodes": 50, "success": 1}))  # a user's own evaluate --json
+    assert study_main([str(tmp_path), "--evaluate", "50"]) == 2
+    assert "was not written by qcsac.study" in capsys.readouterr().err
+    assert json.loads(users.read_text()) == {"episodes": 50, "success": 1}, "left as it was"
 
 
 def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
@@ -124,6 +157,34 @@ def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
     assert study_main([str(tmp_path), "--evaluate", "6", "--json", str(report)]) == 0
     assert (tmp_path / "s0" / score_file_name(0, 6)).stat().st_mtime_ns == before
     assert json.loads(report.read_text())["groups"] == data["groups"]
+
+
+def test_returns_sum_each_first_episode_to_its_last_step() -> None:
+    """play_episodes' return of env k: its rewards up to and including the step that ended
+    its first episode, none after the autoreset; summed here by an independent loop."""
+    from qcsac.learn.evaluation import play_episodes
+    from qcsac.sim import BatchSim
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        return np.tile(np.array([[-0.2, 0.3]], dtype=np.float32), (len(obs), 1))
+
+    outcomes, returns = play_episodes(policy, 5, sim_seed=11, threads=1)
+    sim = BatchSim(5, seed=11, threads=1)
+    obs = sim.reset(seed=11)
+    total = np.zeros(5)
+    first_end: list[int | None] = [None] * 5
+    for _ in range(400):
+        obs, reward, _, _, info = sim.step(policy(obs))
+        for k in range(5):
+            if first_end[k] is None:
+                total[k] += float(reward[k])
+                if info["outcome"][k] != 0:
+                    first_end[k] = int(info["outcome"][k])
+        if all(e is not None for e in first_end):
+            break
+    assert [int(o) for o in outcomes] == first_end
+    np.testing.assert_allclose(returns, total, rtol=1e-12)
+    assert np.all(returns != 0.0)
 
 
 def test_where_keeps_the_matching_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

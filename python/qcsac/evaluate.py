@@ -21,14 +21,16 @@ from qcsac.policy import load_policy
 from qcsac.sim import Outcome
 
 
-def oracle_labels(path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None) -> Any:
+def oracle_labels(
+    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None, threads: int | None = None
+) -> Any:
     """The labels to judge with: from ``path``, else the cached ones, else None."""
     from qcsac.oracle.labels import find_labels, load_labels
 
     labels = load_labels(path) if path is not None else find_labels(seed, episodes, config)
     if labels is None:
         return None
-    scenarios = evaluation_scenarios(episodes, seed, config)
+    scenarios = evaluation_scenarios(episodes, seed, config, threads)
     if labels.seed != seed or [label.scenario for label in labels.labels] != scenarios:
         raise UsageError(
             f"{path}: its labels are for other scenarios than --episodes {episodes} --seed {seed} "
@@ -106,7 +108,7 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
-    labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
+    labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config, args.threads)
     outcomes, returns = play_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config, args.threads)
     summary = summarize(outcomes, returns)
     # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.

@@ -155,7 +155,7 @@ impl PyBatchSim {
         ACTION_SIZE
     }
 
-    /// Worker threads stepping this batch.
+    /// Threads stepping this batch: the caller's and `threads − 1` workers of its own.
     #[getter]
     fn threads(&self) -> usize {
         self.threads

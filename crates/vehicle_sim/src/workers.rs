@@ -4,8 +4,9 @@
 //! Why the caller works too: a step is synchronous, so a caller that hands the whole
 //! batch to a pool and sleeps until it is done pays two wake-ups a step (its workers',
 //! then its own), 50–100 µs each on a virtual machine, and a 2-thread batch of 256 envs
-//! steps in ~2.5 ms. Here only the extra workers are woken and the caller starts at
-//! once. Why a queue of small blocks: envs cost unequal time (an autoreset builds a new
+//! steps in ~2.5 ms. Here the caller starts at once and only the extra workers are
+//! woken (the caller sleeps only if it runs out of blocks before a worker finishes its
+//! last one). Why a queue of small blocks: envs cost unequal time (an autoreset builds a new
 //! scenario), and with fixed halves the thread with the dearer envs holds the step back;
 //! from a queue a thread that is done early takes the next block, so at the end the
 //! others wait on one small block at most.
@@ -52,8 +53,8 @@ impl Workers {
                 let block = items.len().div_ceil(BLOCKS_PER_THREAD * threads);
                 let queue = Mutex::new(items.into_iter());
                 let work = || loop {
-                    // A poisoned queue only means another thread's `f` panicked; the
-                    // items left are still whole.
+                    // The lock is held only while a block is taken (never while `f`
+                    // runs), so it cannot be poisoned; into_inner is the formality.
                     let taken: Vec<T> = queue.lock().unwrap_or_else(|e| e.into_inner()).by_ref().take(block).collect();
                     if taken.is_empty() {
                         break;

@@ -35,9 +35,11 @@ def evaluation_batch(
     return sim, sim.reset(seed=sim_seed)
 
 
-def evaluation_scenarios(episodes: int, seed: int, config: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+def evaluation_scenarios(
+    episodes: int, seed: int, config: dict[str, Any] | None = None, threads: int | None = None
+) -> list[dict[str, Any]]:
     """The scenarios of ``qcsac.evaluate``'s test episodes 0 … episodes − 1 of seed ``seed``."""
-    return evaluation_batch(episodes, EVAL_SEED_BASE + seed, config)[0].scenarios()
+    return evaluation_batch(episodes, EVAL_SEED_BASE + seed, config, threads)[0].scenarios()
 
 
 def play_episodes(

@@ -8,27 +8,37 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, run
-from qcsac.study.records import RunRecord, load_runs, score_file_name
+from qcsac.study.records import RunRecord, load_runs, policy_digest, score_file_name
 from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
 
 
 def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None) -> None:
     """Scores the run's last policy on the test scenarios (qcsac.evaluate, with the
-    oracle's labels where cached) into its folder, noting the episodes it had trained."""
+    oracle's labels where cached) into its folder, noting the episodes it had trained
+    and the weights' digest. A file of that name the study did not write is refused."""
+    import contextlib
+
     from qcsac import evaluate
     from qcsac.learn.run_log import write_json_atomic
 
     out = run_.path / score_file_name(seed, episodes)
+    if out.exists() and "run_episodes" not in json.loads(out.read_text()):
+        raise UsageError(f"{out} was not written by qcsac.study; move it away to score {run_.name}")
     tmp = out.with_suffix(".tmp")
     argv = [str(run_.path), "--episodes", str(episodes), "--seed", str(seed), "--json", str(tmp)]
     if run_.settings.get("config"):
         argv += ["--config", json.dumps(run_.settings["config"])]
     if threads is not None:
         argv += ["--threads", str(threads)]
-    print(f"evaluating {run_.name} ({run_.episodes} episodes trained) on {episodes} test scenarios", flush=True)
-    if evaluate._main(argv) != 0:
-        raise UsageError(f"evaluating {run_.path} failed")
-    summary = json.loads(tmp.read_text()) | {"run_episodes": run_.episodes, "eval_seed": seed}
+    again = " again (it trained on since)" if out.exists() else ""
+    print(f"scoring {run_.name}{again}: {run_.episodes} episodes trained, {episodes} test scenarios", file=sys.stderr)
+    digest = policy_digest(run_.path)
+    # evaluate's own table goes to stderr: stdout is the study's table.
+    with contextlib.redirect_stdout(sys.stderr):
+        status = evaluate._main(argv)
+    if status != 0:
+        raise UsageError(f"scoring {run_.path} failed")
+    summary = json.loads(tmp.read_text()) | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed}
     write_json_atomic(out, summary)
     tmp.unlink()
 
@@ -137,12 +147,17 @@ def _main(argv: list[str] | None = None) -> int:
     episodes = args.evaluate if args.evaluate is not None else args.episodes
     if episodes < 1:
         parser.error(f"the test scenarios must be at least 1, got {episodes}")
+    if args.threads is not None and args.threads < 1:
+        parser.error(f"--threads must be at least 1, got {args.threads}")
     where = parse_where(args.where)
     runs = select(load_runs(args.root, args.eval_seed, episodes), where)
     if args.evaluate is not None:
         for r in runs:
             if r.test is None and not r.finished:
-                print(f"not evaluating {r.name}: still training ({r.episodes} of {r.settings['episodes']} episodes)")
+                print(
+                    f"not scoring {r.name}: still training ({r.episodes} of {r.settings['episodes']} episodes)",
+                    file=sys.stderr,
+                )
             elif r.test is None:
                 evaluate_run(r, episodes, args.eval_seed, args.threads)
         runs = select(load_runs(args.root, args.eval_seed, episodes), where)

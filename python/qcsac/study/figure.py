@@ -22,12 +22,12 @@ def plot_curves(groups: dict[str, list[RunRecord]], out: Path, title: str | None
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for g, (label, runs) in enumerate(groups.items()):
         colour = colours[g % len(colours)]
-        for k, run in enumerate(runs):
+        for run in runs:
             if not run.curve:
                 continue
             ep = [p.episode for p in run.curve]
             success = [100 * p.success_rate for p in run.curve]
-            style = dict(color=colour, linestyle=STYLES[k % len(STYLES)], linewidth=1.6)
+            style = dict(color=colour, linestyle=STYLES[run.seed % len(STYLES)], linewidth=1.6)
             line_label = f"{label}, seed {run.seed}"
             axes[0].plot(ep, success, label=line_label, **style)
             returns = [p.mean_return for p in run.curve]

@@ -8,10 +8,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from qcsac.learn.run_log import file_digest
+
 
 def score_file_name(eval_seed: int, episodes: int) -> str:
     """The file in a run folder holding qcsac.study --evaluate's test evaluation
-    (qcsac.evaluate's JSON plus ``run_episodes``, the episodes trained when scored)."""
+    (qcsac.evaluate's JSON plus ``run_episodes``, the episodes trained when scored, and
+    ``policy_sha256``, the weights scored)."""
     return f"test-eval-s{eval_seed}-n{episodes}.json"
 
 
@@ -54,31 +57,60 @@ class RunRecord:
 
 
 def _metrics(path: Path) -> dict[int, tuple[int, float]]:
-    """Episode → (env steps, training wall seconds) from metrics.csv."""
+    """Episode → (env steps, training wall seconds) from metrics.csv. A run still
+    training may have a last row half written: rows that do not parse are left out."""
     if not path.exists():
         return {}
+    cost = {}
     with path.open(newline="") as f:
-        return {int(r["episode"]): (int(r["env_steps"]), float(r["wall_s"])) for r in csv.DictReader(f)}
+        for r in csv.DictReader(f):
+            try:
+                cost[int(r["episode"])] = (int(r["env_steps"]), float(r["wall_s"]))
+            except (KeyError, TypeError, ValueError):
+                continue
+    return cost
+
+
+def policy_digest(path: Path) -> str | None:
+    """sha256 of the run's policy.pt (None without one): a score is of these weights."""
+    policy = path / "policy.pt"
+    return file_digest(policy) if policy.exists() else None
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not JSON ({err.msg} at line {err.lineno})") from err
 
 
 def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRecord:
     """The record of the run folder ``path`` (it must hold config.json), with its test
-    evaluation of (``eval_seed``, ``eval_episodes``) where one scored its last policy."""
-    config = json.loads((path / "config.json").read_text())
+    evaluation of (``eval_seed``, ``eval_episodes``) where one scored its current policy."""
+    config = _read_json(path / "config.json")
+    settings = config.get("settings") if isinstance(config, dict) else None
+    if not isinstance(settings, dict) or not {"seed", "episodes"} <= set(settings):
+        raise ValueError(f"{path / 'config.json'}: not a qcsac.train run (no settings with seed and episodes)")
     cost = _metrics(path / "metrics.csv")
     curve = []
     evals = path / "eval.jsonl"
     for line in evals.read_text().splitlines() if evals.exists() else []:
-        row = json.loads(line)
-        steps, wall = cost.get(int(row["episode"]), (0, 0.0))
-        curve.append(CurvePoint(int(row["episode"]), float(row["success_rate"]), row.get("mean_return"), steps, wall))
+        try:
+            row = json.loads(line)
+            episode = int(row["episode"])
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+            continue  # a line still being written
+        if episode not in cost:
+            continue  # its metrics row is not flushed yet
+        steps, wall = cost[episode]
+        curve.append(CurvePoint(episode, float(row["success_rate"]), row.get("mean_return"), steps, wall))
     last = max(cost) if cost else 0
     steps, wall = cost.get(last, (0, 0.0))
     test_path = path / score_file_name(eval_seed, eval_episodes)
-    test = json.loads(test_path.read_text()) if test_path.exists() else None
-    if test is not None and test.get("run_episodes") != last:
-        test = None  # the run trained on after it was scored
-    return RunRecord(path, config["settings"], curve, last, steps, wall, test)
+    test = _read_json(test_path) if test_path.exists() else None
+    if test is not None and (test.get("run_episodes") != last or test.get("policy_sha256") != policy_digest(path)):
+        test = None  # scored before the run trained on, or before it was trained again
+    return RunRecord(path, settings, curve, last, steps, wall, test)
 
 
 def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = 500) -> list[RunRecord]:

@@ -35,8 +35,8 @@ def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[s
     interval over runs (Agarwal et al. 2021, "Deep RL at the edge of the statistical
     precipice"): the estimate that carries the seed-to-seed variance a pooled count
     leaves out. Seeded, so a study reports the same interval every time."""
-    if len(scores) < 3:
-        raise ValueError(f"an interval over runs needs at least 3 runs, got {len(scores)}")
+    if len(scores) < 4:
+        raise ValueError(f"an interval over runs needs at least 4 runs, got {len(scores)}")
     np = require("numpy", "study", "rliable's interval")
     library = require("rliable.library", "study", "the interval over runs")
     rl_metrics = require("rliable.metrics", "study", "the interval over runs")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -10,15 +11,35 @@ from qcsac.learn.settings import RESUMABLE
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import iqm_interval, wilson_interval
 
+# Below four runs the interquartile mean trims nothing and a bootstrap over runs
+# cannot reach past their range: too few for an interval over runs.
+IQM_MIN_RUNS = 4
+
 # Settings that never make runs different experiments: the seed (what a group
 # pools over), what a resume may change, and what the learner derives from others.
 NOT_A_FACTOR = frozenset({"seed", "resolved", *RESUMABLE})
 
 
+def _value(v: Any) -> str:
+    """A setting's value as one canonical text (64 and "64" differ; a dict's key order does not)."""
+    return json.dumps(v, sort_keys=True)
+
+
+def _label(v: Any) -> str:
+    """A value as a group label shows it: text bare where it cannot pass for a number or
+    another JSON value, else as JSON."""
+    if isinstance(v, str):
+        try:
+            json.loads(v)
+        except json.JSONDecodeError:
+            return v
+    return _value(v)
+
+
 def factors(runs: list[RunRecord]) -> list[str]:
     """The settings whose values differ between runs (sorted), the seed apart."""
     keys = sorted({k for r in runs for k in r.settings} - NOT_A_FACTOR)
-    return [k for k in keys if len({repr(r.settings.get(k)) for r in runs}) > 1]
+    return [k for k in keys if len({_value(r.settings.get(k)) for r in runs}) > 1]
 
 
 def group_runs(runs: list[RunRecord], keys: list[str] | None = None) -> dict[str, list[RunRecord]]:
@@ -36,7 +57,7 @@ def group_runs(runs: list[RunRecord], keys: list[str] | None = None) -> dict[str
 
     groups: dict[str, list[RunRecord]] = {}
     for r in sorted(runs, key=order):
-        label = " ".join(f"{k}={r.settings.get(k)}" for k in keys) or "all"
+        label = " ".join(f"{k}={_label(r.settings.get(k))}" for k in keys) or "all"
         groups.setdefault(label, []).append(r)
     return groups
 
@@ -46,7 +67,7 @@ class GroupSummary:
     """One group's numbers. Success counts pool the group's test episodes; the
     interval is Wilson's 95% on the pooled count (it treats the seeds' episodes as
     one sample, so it leaves out seed-to-seed variance: read it beside ``per_run``).
-    With three or more scored runs and rliable installed, ``iqm`` is the interquartile
+    With four or more scored runs and rliable installed, ``iqm`` is the interquartile
     mean of the runs' success with a bootstrap interval over runs, which holds it."""
 
     label: str
@@ -90,11 +111,11 @@ def summarize_group(label: str, runs: list[RunRecord]) -> GroupSummary:
     done = [t for t in tests if t is not None]
     if len(done) == n:
         s.test = _pooled(sum(t["success"] for t in done), sum(t["episodes"] for t in done))
-        if all("oracle" in t for t in done):
+        if all("oracle" in t for t in done) and sum(t["oracle"]["avoidable"] for t in done) > 0:
             s.among_avoidable = _pooled(
                 sum(t["oracle"]["success_on_avoidable"] for t in done), sum(t["oracle"]["avoidable"] for t in done)
             )
-        if n >= 3 and available("rliable.library"):
+        if n >= IQM_MIN_RUNS and available("rliable.library"):
             s.iqm = iqm_interval([t["success_rate"] for t in done])
         hours = [r.wall_s / 3600 for r in runs]
         if all(h > 0 for h in hours):
