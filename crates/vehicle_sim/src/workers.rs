@@ -1,22 +1,20 @@
 //! The threads a batch runs on: the caller's own thread and `threads − 1` pool workers,
-//! taking small blocks of envs from one shared queue until it is empty.
+//! taking envs one at a time from one shared queue until it is empty.
 //!
 //! Why the caller works too: a step is synchronous, so a caller that hands the whole
 //! batch to a pool and sleeps until it is done pays two wake-ups a step (its workers',
 //! then its own), 50–100 µs each on a virtual machine, and a 2-thread batch of 256 envs
 //! steps in ~2.5 ms. Here the caller starts at once and only the extra workers are
-//! woken (the caller sleeps only if it runs out of blocks before a worker finishes its
-//! last one). Why a queue of small blocks: envs cost unequal time (an autoreset builds a new
-//! scenario), and with fixed halves the thread with the dearer envs holds the step back;
-//! from a queue a thread that is done early takes the next block, so at the end the
-//! others wait on one small block at most.
+//! woken (the caller sleeps only if the queue empties before a worker finishes its last
+//! env). Why a queue: envs cost unequal time (an autoreset builds a new scenario), and
+//! with fixed halves the thread with the dearer envs holds the step back;
+//! from a queue a thread that is done early takes the next env, so at the end the
+//! others wait on one env at most. Taking an env costs an uncontended lock, ~1/1000 of
+//! stepping it.
 
 use crate::error::{invalid, Result};
 use rayon::prelude::*;
 use std::sync::Mutex;
-
-/// Blocks per thread and step: enough that the last block is a small part of a step.
-const BLOCKS_PER_THREAD: usize = 32;
 
 #[derive(Debug)]
 pub(crate) enum Workers {
@@ -50,16 +48,14 @@ impl Workers {
         match self {
             Self::Global => items.into_par_iter().for_each(f),
             Self::Own { pool: Some(pool), threads } if items.len() > 1 => {
-                let block = items.len().div_ceil(BLOCKS_PER_THREAD * threads);
                 let queue = Mutex::new(items.into_iter());
-                let work = || loop {
-                    // The lock is held only while a block is taken (never while `f`
-                    // runs), so it cannot be poisoned; into_inner is the formality.
-                    let taken: Vec<T> = queue.lock().unwrap_or_else(|e| e.into_inner()).by_ref().take(block).collect();
-                    if taken.is_empty() {
-                        break;
+                // The lock is held only to take the next item (never while `f` runs), so
+                // it cannot be poisoned; into_inner is the formality.
+                let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
+                let work = || {
+                    while let Some(item) = next() {
+                        f(item);
                     }
-                    taken.into_iter().for_each(&f);
                 };
                 pool.in_place_scope(|scope| {
                     for _ in 1..*threads {

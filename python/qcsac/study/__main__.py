@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -16,8 +17,6 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     """Scores the run's last policy on the test scenarios (qcsac.evaluate, with the
     oracle's labels where cached) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
-    import contextlib
-
     from qcsac import evaluate
     from qcsac.learn.run_log import write_json_atomic
 

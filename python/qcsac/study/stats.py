@@ -6,6 +6,8 @@ import math
 import warnings
 from typing import Any
 
+import numpy as np
+
 from qcsac.extras import require
 
 # Two-sided 95%: the standard normal's 97.5% quantile.
@@ -37,7 +39,6 @@ def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[s
     leaves out. Seeded, so a study reports the same interval every time."""
     if len(scores) < 4:
         raise ValueError(f"an interval over runs needs at least 4 runs, got {len(scores)}")
-    np = require("numpy", "study", "rliable's interval")
     library = require("rliable.library", "study", "the interval over runs")
     rl_metrics = require("rliable.metrics", "study", "the interval over runs")
     table = {"runs": np.asarray(scores, dtype=np.float64).reshape(-1, 1)}

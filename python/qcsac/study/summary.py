@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from qcsac.extras import available
@@ -82,10 +83,9 @@ class GroupSummary:
     among_avoidable: dict[str, Any] | None = None
     success_per_hour: float | None = None
     iqm: dict[str, Any] | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {k: v for k, v in self.__dict__.items() if k != "extra"} | self.extra
+        return dataclasses.asdict(self)
 
 
 def _pooled(successes: int, trials: int) -> dict[str, Any]:
