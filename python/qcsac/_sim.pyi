@@ -6,9 +6,10 @@ from typing import Any, Final, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACTION_SIZE", "BatchSim", "BatchSnapshot", "outcome_names"]
+__all__ = ["ACTION_SIZE", "BENCHMARK_VERSION", "BatchSim", "BatchSnapshot", "outcome_names"]
 
 ACTION_SIZE: Final[int]
+BENCHMARK_VERSION: Final[str]
 
 def outcome_names() -> list[str]:
     """The outcome names in code order: ``outcome_names()[code]``."""

@@ -22,4 +22,7 @@ mod _sim {
 
     #[pymodule_export]
     const ACTION_SIZE: usize = vehicle_sim::ACTION_SIZE;
+
+    #[pymodule_export]
+    const BENCHMARK_VERSION: &str = vehicle_sim::BENCHMARK_VERSION;
 }

@@ -19,6 +19,12 @@ pub const VEHICLE_STATE_SIZE: usize = 8;
 /// Action entries: pedal, steering-wheel rate.
 pub const ACTION_SIZE: usize = 2;
 
+/// The benchmark's version: it changes whenever a rule changes so that results stop
+/// being comparable (`docs/benchmark.md`, history). v2: a car standing past every
+/// obstacle in grip succeeds. Every digest of a config carries it, since a rule is
+/// not a setting.
+pub const BENCHMARK_VERSION: &str = "v2";
+
 /// Time steps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -51,7 +51,7 @@ mod workers;
 pub mod world;
 
 pub use batch::{BatchSim, BatchSnapshot, StepBuffers, StepOutputs};
-pub use config::{SimConfig, ACTION_SIZE};
+pub use config::{SimConfig, ACTION_SIZE, BENCHMARK_VERSION};
 pub use env::{Env, Step};
 pub use error::{Result, SimError};
 pub use outcome::Outcome;

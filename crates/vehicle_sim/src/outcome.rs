@@ -1,6 +1,7 @@
 //! How an episode ends: collision, off-road, spin, stalled, success, or the timeout
-//! (the paper's section IV-E, with benchmark v1's rules: a success passes every
-//! obstacle, and a car that stops before them has stalled; see `docs/benchmark.md`).
+//! (the paper's section IV-E, with benchmark v2's rules: a success passes every
+//! obstacle and holds grip for 100 steps, standing or not; a car that stops before the
+//! obstacles has stalled; see `docs/benchmark.md`).
 
 use crate::error::{positive, within, Result};
 use serde::{Deserialize, Serialize};
@@ -12,7 +13,7 @@ pub enum Outcome {
     /// Still going.
     #[default]
     Running = 0,
-    /// Every obstacle passed and grip regained (never a standing car).
+    /// Every obstacle passed and grip regained (a car standing past them included).
     Success = 1,
     /// The footprint intersects an obstacle.
     Collision = 2,
@@ -123,8 +124,9 @@ pub struct EndChecks {
     pub grip_steps: u32,
     /// The rear of the car is beyond every obstacle.
     pub passed_obstacles: bool,
-    /// Time spent below the stall speed so far, in a row [s]; a success needs 0 (a
-    /// standing car is never a success).
+    /// Time spent below the stall speed so far, in a row [s]; it matters only before
+    /// every obstacle is passed (stalled). Past them a standing car is in grip (β reads
+    /// 0 below 1 m/s) and succeeds once the streak is long enough (benchmark v2).
     pub slow_time: f64,
     /// Episode time [s].
     pub time: f64,
@@ -142,7 +144,7 @@ impl TerminationParams {
             Outcome::Spin
         } else if !c.passed_obstacles && c.slow_time >= self.stall_time - 1e-9 {
             Outcome::Stalled
-        } else if c.grip_steps >= self.grip_steps && c.passed_obstacles && c.slow_time == 0.0 {
+        } else if c.grip_steps >= self.grip_steps && c.passed_obstacles {
             Outcome::Success
         } else if c.time >= self.timeout - 1e-9 {
             Outcome::Timeout

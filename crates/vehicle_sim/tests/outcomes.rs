@@ -1,7 +1,8 @@
 //! Contract: each outcome is detected in a scripted scenario, with the paper's
 //! terminal reward: collision (−50), off-road (−50), spin (−50), stalled (−50),
-//! success (+50) and the 30 s timeout (truncation, no terminal reward). A standing
-//! car is never a success.
+//! success (+50) and the 30 s timeout (truncation, no terminal reward). Benchmark v2:
+//! a car standing past every obstacle is in grip and succeeds; one standing before an
+//! obstacle stalls.
 
 mod common;
 use vehicle_sim::controller::CounterSteer;
@@ -77,14 +78,29 @@ fn braking_to_a_stop_before_the_obstacle_stalls() {
 }
 
 #[test]
-fn a_standing_car_is_never_a_success() {
-    // No obstacle to pass and grip all along, but braked to rest before 100 grip
-    // steps: it stands until the timeout, never succeeding.
-    let mut env = common::env_with(SimConfig::default(), &common::pin(0.0, &[]));
-    let last = common::run(&mut env, 700, |_| [-0.5, 0.0]);
-    assert_eq!(last.outcome, Outcome::Timeout);
-    // With an obstacle ahead it stalls.
-    let mut env = common::env_with(SimConfig::default(), &common::pin(0.0, &[(45.0, 1)]));
+fn a_car_at_rest_past_every_obstacle_succeeds() {
+    // No kick, an obstacle in the next lane 13 m beyond the plate, full brake from the
+    // start: the car passes it while braking (a stop takes about 42 m) and comes to
+    // rest. With a grip streak of 150 steps asked for, it stands for dozens of steps
+    // before the streak is complete, then succeeds standing, with the +50.
+    let mut config = SimConfig::default();
+    config.termination.grip_steps = 150;
+    let mut env = common::env_with(config.clone(), &common::pin(0.0, &[(13.0, 2)]));
+    let mut rest_at = None;
+    let last = common::run(&mut env, 700, |e| {
+        if rest_at.is_none() && e.vehicle().speed() == 0.0 {
+            rest_at = Some(e.steps());
+        }
+        [-1.0, 0.0]
+    });
+    assert_eq!(last.outcome, Outcome::Success);
+    assert_eq!(last.terms.terminal, 50.0);
+    assert_eq!(env.vehicle().speed(), 0.0);
+    let rest_at = rest_at.expect("the car came to rest");
+    assert!(rest_at + 20 < env.steps() && env.steps() <= 154, "rest at step {rest_at}, success at {}", env.steps());
+    // Braking to rest with the obstacle in the car's own lane 45 m ahead stalls
+    // before it: standing before an obstacle is never a success.
+    let mut env = common::env_with(config, &common::pin(0.0, &[(45.0, 1)]));
     let last = common::run(&mut env, 600, |_| [-0.5, 0.0]);
     assert_eq!(last.outcome, Outcome::Stalled);
 }

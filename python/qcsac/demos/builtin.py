@@ -2,7 +2,7 @@
 
 No data file is shipped; the set is rebuilt (a few seconds) wherever it is missing. The
 cache name carries a digest of everything that shapes the data (driver settings, the
-simulator's defaults, the episode count, seed, file format and ``DEMONSTRATOR_REVISION``),
+simulator's defaults and benchmark version, the episode count, seed, file format and ``DEMONSTRATOR_REVISION``),
 so a change to any of them makes a fresh set rather than reusing a stale one.
 """
 
@@ -17,7 +17,7 @@ from qcsac.demos.dataset import DemoFormatError
 from qcsac.demos.generate import generate
 from qcsac.demos.settings import DemonstratorSettings
 from qcsac.demos.storage import FORMAT_VERSION, load, save
-from qcsac.sim import default_config
+from qcsac.sim import config_digest
 
 BUILTIN_EPISODES = 200
 """Episodes in the built-in set, as many as the paper's human set."""
@@ -46,7 +46,7 @@ def builtin_key() -> str:
         "episodes": BUILTIN_EPISODES,
         "seed": BUILTIN_SEED,
         "settings": DemonstratorSettings().to_dict(),
-        "config": default_config(),
+        "sim": config_digest(),
         "format_version": FORMAT_VERSION,
         "revision": DEMONSTRATOR_REVISION,
     }

@@ -78,11 +78,11 @@ class DemonstratorSettings:
     """Standard deviation of the driver's steering error [rad of road-wheel angle]; 0 is none."""
     steer_noise_time: float = 0.4
     """Correlation time of that error (AR(1)) [s]: a slow wander rather than white jitter."""
-    wrong_way_probability: float = 0.1
+    wrong_way_probability: float = 0.2
     """Chance per episode that the first reaction to the slide steers the wrong way [-]."""
     wrong_way_duration: float = 0.3
     """How long the wrong-way reaction lasts once the slide is noticed [s]."""
-    panic_brake_probability: float = 0.15
+    panic_brake_probability: float = 0.3
     """Chance per episode that the driver stamps on the brake when the slide is noticed [-]."""
     panic_brake_pedal: float = -0.8
     """Pedal of a panic brake [-1, 0]; the car has no ABS, so this locks the wheels on the half-grip road."""
@@ -99,7 +99,7 @@ class DemonstratorSettings:
     """Range of the per-episode time to reach an obstacle at which the driver notices it [s];
     obstacles farther away (distance over speed) are ignored when choosing a lane. A time, not a
     distance, because a driver looks as far ahead as the speed calls for; 1000 s sees all the rays see."""
-    wrong_lane_probability: float = 0.2
+    wrong_lane_probability: float = 0.3
     """Chance per episode that the driver picks the lane to swerve into from the nearest obstacle
     alone, missing a farther one in that lane, and has to swerve again when it gets close [-]."""
     fixation_probability: float = 0.1

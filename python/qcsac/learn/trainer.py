@@ -35,11 +35,11 @@ from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.evaluation import HELD_OUT_SEED_BASE, play_episodes, summarize
 from qcsac.learn.learner import Learner
-from qcsac.learn.run_log import RunLog, file_digest, json_digest, versions, write_json_atomic
+from qcsac.learn.run_log import RunLog, file_digest, versions, write_json_atomic
 from qcsac.learn.sddu import initial_mean_return, offer_episode
 from qcsac.learn.settings import RESUMABLE, TrainSettings
 from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
-from qcsac.sim import BatchSim, Outcome
+from qcsac.sim import BatchSim, Outcome, config_digest
 
 CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.pt"
@@ -167,7 +167,7 @@ class Trainer:
                     "settings": settings.to_dict(),
                     "versions": versions(),
                     "digests": {
-                        "sim_config_sha256": json_digest(self.sim.config()),
+                        "sim_config_sha256": config_digest(self.sim.config()),
                         "demo_set_sha256": None if demo_path is None else file_digest(demo_path),
                         "demo_set_path": None if demo_path is None else str(demo_path),
                     },

@@ -28,7 +28,7 @@ from qcsac.demos.builtin import cache_dir
 from qcsac.learn.evaluation import evaluation_scenarios
 from qcsac.oracle import cem, manoeuvres
 from qcsac.oracle.rollout import progress_score, roll_out
-from qcsac.sim import BatchSim, Outcome
+from qcsac.sim import BatchSim, Outcome, config_digest, full_config
 
 FORMAT = 1
 """Version of the label file format."""
@@ -155,20 +155,10 @@ def budget(cem_settings: cem.CemSettings) -> dict[str, Any]:
     }
 
 
-def config_digest(config: dict[str, Any]) -> str:
-    """A digest of a full simulator config."""
-    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:16]
-
-
 def cache_path(config: dict[str, Any], seed: int, episodes: int, cem_settings: cem.CemSettings) -> Path:
     """Where the labels of (config, seed, episodes, budget) are cached."""
     key = hashlib.sha256(json.dumps([config, budget(cem_settings)], sort_keys=True).encode()).hexdigest()[:16]
     return cache_dir() / f"oracle-{key}-seed{seed}-n{episodes}.json"
-
-
-def full_config(overrides: dict[str, Any] | None) -> dict[str, Any]:
-    """The simulator's full config with ``overrides`` merged in."""
-    return BatchSim(1, seed=0, config=overrides, threads=1).config()
 
 
 def find_labels(
