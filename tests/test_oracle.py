@@ -18,9 +18,17 @@ import pytest
 from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_batch, evaluation_scenarios, split_by_avoidability
 from qcsac.oracle import manoeuvres
 from qcsac.oracle.cem import CemSettings
-from qcsac.oracle.labels import Labels, label_scenarios, label_test_scenarios, load_labels, replay
+from qcsac.oracle.labels import (
+    PACKAGED_DIR,
+    Labels,
+    find_labels,
+    label_scenarios,
+    label_test_scenarios,
+    load_labels,
+    replay,
+)
 from qcsac.oracle.rollout import roll_out
-from qcsac.sim import Outcome, default_config
+from qcsac.sim import BENCHMARK_VERSION, Outcome, config_digest, default_config
 
 EPISODES = 6
 POLICY = Path(__file__).resolve().parents[1] / "results" / "v0" / "first-run" / "qcsac-0"
@@ -160,9 +168,54 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
     e = json.loads(out.read_text())
     assert e["oracle"]["avoidable"] == s["avoidable"]
     assert sum(v["avoidable"] + v["not_found"] for v in e["oracle"]["failures"].values()) == e["fail"]
-    # Labels of other scenarios are refused in one line.
-    r = run(*evaluate, "--seed", "1", "--oracle", str(tmp_path / "l.json"))
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "other scenarios" in r.stderr
+    # The JSON names what the score is of: benchmark, scenarios, simulator and weights.
+    assert e["benchmark"] == BENCHMARK_VERSION and e["eval_seed"] == 0 and e["episodes"] == 3
+    assert e["sim_seed"] == EVAL_SEED_BASE and e["config_digest"] == config_digest()
+    assert e["policy_sha256"] == hashlib.sha256((policy / "policy.pt").read_bytes()).hexdigest()
+    assert e["scenario_settings"]["scenario"] == default_config()["scenario"]
+    # Labels that cover more episodes serve the first ones.
+    r = run(*evaluate[:-1], "2", "--seed", "0", "--oracle", str(tmp_path / "l.json"), "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(out.read_text())["oracle"]["avoidable"] == sum(s_["avoidable"] for s_ in _labels(tmp_path)[:2])
+    # Labels of another seed, of too few episodes, or of another simulator are refused in one line.
+    for args, words in (
+        (("--seed", "1"), "do not cover"),
+        (("--episodes", "4"), "do not cover"),
+        (("--config", '{"road": {"friction": 0.6}}'), "another simulator"),
+    ):
+        r = run(*evaluate, *args, "--oracle", str(tmp_path / "l.json"))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
+    # Without labels, evaluate says so in one line and scores all the same.
+    r = run(*evaluate, "--seed", "7", "--json", str(out))
+    assert r.returncode == 0 and "oracle: no labels" in r.stderr and "oracle" not in json.loads(out.read_text())
+
+
+def _labels(tmp_path: Path) -> list[dict[str, bool]]:
+    return [{"avoidable": x["avoidable"]} for x in json.loads((tmp_path / "l.json").read_text())["labels"]]
+
+
+def test_the_default_test_sets_labels_ship_with_the_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # An empty cache: evaluate still finds the packaged labels of seed 0, for any count up to 500.
+    monkeypatch.setenv("QCSAC_CACHE", str(tmp_path))
+    found = find_labels(0, 500)
+    assert found is not None and found[1].parent == PACKAGED_DIR
+    labels, _ = found
+    assert labels.config_digest == config_digest() and len(labels.labels) == 500
+    assert 0.80 <= labels.avoidable.mean() <= 0.88
+    first = find_labels(0, 40)
+    assert first is not None and first[0].avoidable.tolist() == labels.avoidable[:40].tolist()
+    # Their actions replay to success in the evaluation's scenarios (a sample of them).
+    sample = [label for label in labels.labels if label.avoidable][::20]
+    outcome, steps, final = replay(sample, threads=1)
+    assert (outcome == Outcome.SUCCESS).all()
+    assert steps.tolist() == [len(label.actions) for label in sample if label.actions is not None]
+    assert [hashlib.sha256(f.tobytes()).hexdigest() for f in final] == [label.final_obs_sha256 for label in sample]
+    r = _run({"QCSAC_CACHE": str(tmp_path)}, "-m", "qcsac.evaluate", str(POLICY), "--episodes", "5", "--json",
+             str(tmp_path / "e.json"))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    e = json.loads((tmp_path / "e.json").read_text())
+    assert e["oracle"]["avoidable"] == int(labels.avoidable[:5].sum())
+    assert e["oracle"]["labels"].endswith(".json.gz")
 
 
 def test_evaluate_videos_show_the_evaluated_episodes(tmp_path: Path) -> None:

@@ -223,3 +223,27 @@ def test_fixed_camera_holds_still_while_the_car_moves() -> None:
     assert after - before == pytest.approx(float(scene["position"][0]) * view.pixels_per_metre, abs=2.0)
     following = pixels_of(draw_scene(scene), CAR, HEADING)[:, 0].mean()
     assert following == pytest.approx(View().behind * View().pixels_per_metre, abs=8.0)
+
+
+def test_render_test_episode_plays_evaluates_scenario(tmp_path: Path) -> None:
+    # `render --test-episode K` drives evaluate's test episode K: with a deterministic
+    # policy the same outcome and return as evaluate's episode K; `--episodes 3` without
+    # `--out-dir` is refused rather than writing one episode.
+    import json
+
+    from qcsac.evaluate import main as evaluate
+    from qcsac.render import main as render
+
+    policy = str(Path(__file__).resolve().parents[1] / "results" / "v0" / "first-run" / "qcsac-0")
+    assert evaluate([policy, "--episodes", "4", "--no-oracle", "--json", str(tmp_path / "e.json")]) == 0
+    scored = json.loads((tmp_path / "e.json").read_text())
+    for k in (0, 3):
+        out = tmp_path / f"t{k}.gif"
+        args = ["--policy", policy, "--test-episode", str(k), "--out", str(out), "--json", str(tmp_path / "r.json")]
+        assert render(args) == 0
+        r = json.loads((tmp_path / "r.json").read_text())
+        assert r["outcome"] == scored["episode_outcomes"][k] and r["test_episode"] == k
+        assert r["episode_return"] == pytest.approx(scored["episode_returns"][k], abs=1e-3)
+    with pytest.raises(SystemExit) as e:
+        render(["--episodes", "3"])
+    assert e.value.code == 2

@@ -1,7 +1,7 @@
 """qcsac: learning-based oversteer control and collision avoidance (Lee & Kong).
 
 The simulator is the Rust crate ``vehicle_sim`` behind ``qcsac.sim``; importing this
-package registers the gymnasium env ``qcsac/OversteerAvoidance-v0``. It needs neither
+package registers the gymnasium env ``qcsac/OversteerAvoidance-v2``. It needs neither
 torch nor any optional package: learning, video, Minari and the driving recorder are
 extras (``pip install 'qcsac[train]'`` …).
 """

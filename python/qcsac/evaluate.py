@@ -10,33 +10,49 @@ among the avoidable scenarios and splits each failure into avoidable and not fou
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac._io import file_digest, write_json
 from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_scenarios, play_episodes, split_by_avoidability, summarize
-from qcsac.policy import load_policy
-from qcsac.sim import Outcome
+from qcsac.policy import load_policy, policy_file
+from qcsac.sim import BENCHMARK_VERSION, Outcome, config_digest, full_config
 
 
 def oracle_labels(
-    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None, threads: int | None = None
-) -> Any:
-    """The labels to judge with: from ``path``, else the cached ones, else None."""
-    from qcsac.oracle.labels import find_labels, load_labels
+    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None
+) -> tuple[Any, Path] | None:
+    """The labels to judge with and their file: from ``path`` (which must cover these
+    scenarios of this simulator), else the cached or packaged ones, else None."""
+    from qcsac.oracle.labels import check_labels, find_labels, load_labels
 
-    labels = load_labels(path) if path is not None else find_labels(seed, episodes, config)
-    if labels is None:
-        return None
-    scenarios = evaluation_scenarios(episodes, seed, config, threads)
-    if labels.seed != seed or [label.scenario for label in labels.labels] != scenarios:
-        raise UsageError(
-            f"{path}: its labels are for other scenarios than --episodes {episodes} --seed {seed} "
-            f"(labelled: seed {labels.seed}, {len(labels.labels)} episodes)"
-        )
-    return labels
+    if path is None:
+        return find_labels(seed, episodes, config)
+    return check_labels(load_labels(path), path, episodes, seed, config), path
+
+
+def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None) -> dict[str, Any]:
+    """What makes a score comparable with another: the benchmark version, the scenarios
+    (evaluation seed, count, and the settings that draw them), the simulator's digest,
+    and the policy's file and digest."""
+    import qcsac
+
+    full = full_config(config)
+    return {
+        "benchmark": BENCHMARK_VERSION,
+        "qcsac_version": qcsac.__version__,
+        "eval_seed": seed,
+        "sim_seed": EVAL_SEED_BASE + seed,
+        "episodes": episodes,
+        "actions": "deterministic",
+        "config_digest": config_digest(full),
+        "config_overrides": config or {},
+        "scenario_settings": {"road": full["road"], "scenario": full["scenario"]},
+        "policy": str(checkpoint),
+        "policy_sha256": file_digest(policy_file(checkpoint)),
+    }
 
 
 def pick_videos(outcomes: list[Outcome], count: int) -> list[int]:
@@ -84,7 +100,7 @@ def _main(argv: list[str] | None = None) -> int:
         "--oracle",
         type=Path,
         default=None,
-        help="oracle label file of these scenarios (default: the cached labels, if any)",
+        help="oracle label file covering these scenarios (default: the cached or packaged labels, if any)",
     )
     parser.add_argument("--no-oracle", action="store_true", help="do not look for oracle labels")
     parser.add_argument(
@@ -108,9 +124,16 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
-    labels = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config, args.threads)
+    summary = provenance(args.checkpoint, args.episodes, args.seed, args.config)
+    found = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
+    if found is None and not args.no_oracle:
+        print(
+            f"oracle: no labels of these {args.episodes} scenarios (seed {args.seed}, this config); "
+            f"python -m qcsac.oracle --episodes {args.episodes} --seed {args.seed} makes them",
+            file=sys.stderr,
+        )
     outcomes, returns = play_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config, args.threads)
-    summary = summarize(outcomes, returns)
+    summary |= summarize(outcomes, returns)
     # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
     summary["episode_outcomes"] = [x.label for x in outcomes]
     summary["episode_returns"] = [round(float(r), 4) for r in returns]
@@ -121,9 +144,10 @@ def _main(argv: list[str] | None = None) -> int:
         f"| {args.checkpoint!s:<24} | {100 * summary['success_rate']:>11.1f}% | {summary['success']:>7} | "
         f"{summary['fail']:>4} | " + " | ".join(f"{o[f]:>{len(f)}}" for f in failures) + " |"
     )
-    if labels is not None:
+    if found is not None:
+        labels, labels_path = found
         split = split_by_avoidability(outcomes, labels.avoidable)
-        summary["oracle"] = split | {"labels_budget": labels.budget}
+        summary["oracle"] = split | {"labels": str(labels_path), "labels_budget": labels.budget}
         by = split["failures"]
         print(
             f"oracle: {split['avoidable']}/{args.episodes} avoidable; success among them "
@@ -137,8 +161,7 @@ def _main(argv: list[str] | None = None) -> int:
         ]
         print(f"videos: {len(picked)} episodes in {args.video}")
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.json, summary)
     return 0
 
 

@@ -53,6 +53,23 @@ def load_actor(path: str | Path) -> Actor:
     return actor
 
 
+def policy_file(path: str | Path) -> Path:
+    """The file a policy is read from: a run directory's ``policy.pt``, else ``path`` itself."""
+    p = Path(path)
+    p = p / "policy.pt" if p.is_dir() else p
+    if not p.is_file():
+        raise FileNotFoundError(f"no policy at {p}")
+    return p
+
+
+def is_sb3_zip(path: Path) -> bool:
+    """True for a Stable-Baselines3 model zip (its ``data`` member), not a torch file (a zip too)."""
+    if not zipfile.is_zipfile(path):
+        return False
+    with zipfile.ZipFile(path) as z:
+        return "data" in z.namelist()
+
+
 def load_policy(path: str | Path) -> Policy:
     """A deterministic policy: observations (N, obs_size) → actions (N, 2), float32.
 
@@ -62,7 +79,7 @@ def load_policy(path: str | Path) -> Policy:
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"no policy at {p}")
-    if p.is_file() and zipfile.is_zipfile(p):
+    if p.is_file() and is_sb3_zip(p):
         return load_sb3_policy(p)
     require("torch", "train", "Loading a qcsac policy")
     import torch

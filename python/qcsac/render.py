@@ -7,20 +7,23 @@
 ``--policy`` is a run directory, ``policy.pt``, ``checkpoint.pt`` or Stable-Baselines3
 ``.zip`` (anything ``qcsac.load_policy`` reads), or ``zero``, ``random`` or
 ``demonstrator``. Episode e of ``--seed`` s is the first episode of env e of
-``BatchSim(n, seed=s)``. ``--out`` writes episode 0 to one .gif or .mp4 file;
+``BatchSim(n, seed=s)``: a training-style seed, not ``qcsac.evaluate``'s test set.
+``--test-episode K`` plays evaluate's test episode K of evaluation seed ``--seed``
+instead (its scenario pinned, so a deterministic policy drives it as evaluate scored it).
+``--out`` writes episode 0 to one .gif or .mp4 file;
 ``--out-dir`` writes ``--episodes`` files named by index and outcome
 (``qcsac.video.record_episodes``). MP4 needs ``pip install 'qcsac[video]'``.
 """
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac._io import write_json
 from qcsac.drawing import View
 from qcsac.policies import DEMONSTRATOR, POLICY_NAMES, Policy, named_policy
 from qcsac.sim import BatchSim
@@ -86,7 +89,19 @@ def parse_args(argv: list[str] | None = None) -> Any:
     parser.add_argument(
         "--policy", default="zero", help="zero, random, demonstrator, or a trained policy's path (default zero)"
     )
-    parser.add_argument("--seed", type=int, default=0, help="episode seed: scenarios and random actions (default 0)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="episode seed: scenarios and random actions (default 0); with --test-episode, the evaluation seed",
+    )
+    parser.add_argument(
+        "--test-episode",
+        type=int,
+        default=None,
+        metavar="K",
+        help="play qcsac.evaluate's test episode K of evaluation seed --seed (with --out)",
+    )
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--out", type=Path, help="one episode to this .gif or .mp4 (default runs/episode.gif)")
     target.add_argument("--out-dir", type=Path, help="--episodes videos into this folder, named by index and outcome")
@@ -108,7 +123,16 @@ def parse_args(argv: list[str] | None = None) -> Any:
     if args.pixels_per_metre <= 0:
         parser.error("--pixels-per-metre must be positive")
     if args.out_dir is None and args.out is None:
+        if args.episodes > 1:
+            parser.error(f"--episodes {args.episodes} needs --out-dir (--out writes one episode)")
         args.out = Path("runs/episode.gif")
+    if args.test_episode is not None:
+        if args.test_episode < 0:
+            parser.error(f"--test-episode must be at least 0, got {args.test_episode}")
+        if args.scenario is not None or args.out_dir is not None:
+            parser.error(
+                "--test-episode pins its own scenario and writes one episode: not with --scenario or --out-dir"
+            )
     return args
 
 
@@ -120,6 +144,10 @@ def main(argv: list[str] | None = None) -> int:
     view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
     policy = policy_from(args.policy, args.seed, args.config)
     title = Path(args.policy).name if Path(args.policy).exists() else args.policy
+    if args.test_episode is not None:
+        from qcsac.learn.evaluation import evaluation_scenarios
+
+        args.scenario = evaluation_scenarios(args.test_episode + 1, args.seed, args.config, threads=1)[-1]
     if args.out is not None:
         episode = record_episode(
             policy, args.out, seed=args.seed, config=args.config, scenario=args.scenario, view=view, sheet=args.sheet
@@ -144,9 +172,10 @@ def main(argv: list[str] | None = None) -> int:
         for path in paths:
             print(path)
         summary = {"videos": [str(p) for p in paths]}
+    if args.test_episode is not None:
+        summary |= {"test_episode": args.test_episode, "eval_seed": args.seed, "scenario": args.scenario}
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.json, summary)
     return 0
 
 

@@ -7,7 +7,7 @@ length and return. ``--set NAME=VALUE`` changes a ``DemonstratorSettings`` field
 is JSON: ``--set reaction_delay_steps=[0,0]``), ``--competent`` switches every
 imperfection off, ``--config JSON`` overrides simulator settings. ``--minari DIR``
 also writes a Minari copy at DIR; ``--minari-id ID`` names it (default
-qcsac/OversteerAvoidance/demos-v0) and, without ``--minari``, puts it in Minari's own
+qcsac/OversteerAvoidance/demos-v2) and, without ``--minari``, puts it in Minari's own
 datasets folder, where ``minari.load_dataset(ID)`` and ``minari list local`` find it.
 Everything is checked before anything is written.
 """

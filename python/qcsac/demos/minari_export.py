@@ -32,7 +32,7 @@ from qcsac.envs.spaces import action_space, observation_space
 from qcsac.extras import available, require
 from qcsac.sim import BatchSim
 
-DEFAULT_DATASET_ID = "qcsac/OversteerAvoidance/demos-v0"
+DEFAULT_DATASET_ID = "qcsac/OversteerAvoidance/demos-v2"
 """Minari id given to exported sets unless another is named."""
 
 _SETTINGS_KEY = "qcsac_settings"

@@ -1,16 +1,22 @@
-"""Gymnasium registration of the benchmark: ``qcsac/OversteerAvoidance-v0``.
+"""Gymnasium registration of the benchmark: ``qcsac/OversteerAvoidance-v2``.
 
 ``import qcsac`` registers it; ``gymnasium.make`` gives the single env and
 ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`` the ``BatchSim``-
 backed vector env. The episode limit (30 s) is the simulator's own truncation, so no
 ``TimeLimit`` wrapper is added.
+
+The id's version is the benchmark's (``qcsac.sim.BENCHMARK_VERSION``), as gymnasium's
+convention asks: a new version whenever results stop being comparable. ``-v0`` (which
+served benchmark v1) is gone, so gymnasium names the current id when asked for it.
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
-ENV_ID = "qcsac/OversteerAvoidance-v0"
+from qcsac.sim import BENCHMARK_VERSION
+
+ENV_ID = f"qcsac/OversteerAvoidance-{BENCHMARK_VERSION}"
 
 
 def register_envs() -> None:

@@ -14,7 +14,8 @@ from pathlib import Path
 
 from qcsac._cli import Parser, json_object, run
 from qcsac.oracle.cem import CemSettings
-from qcsac.oracle.labels import full_config, label_test_scenarios, stderr_progress
+from qcsac.oracle.labels import label_test_scenarios, stderr_progress
+from qcsac.sim import full_config
 
 
 def _main(argv: list[str] | None = None) -> int:

@@ -4,16 +4,19 @@ its cache, and the replay that proves each ``avoidable`` label.
 A label file holds, per test episode k of ``qcsac.evaluate --seed S``, whether it is
 ``avoidable`` (with the successful actions, float32 [pedal, steering rate] per step,
 and a digest of the observation at success) or ``not found`` within the budget, plus
-the budget and the config digest it was computed for. Labels are cached under the
-project's cache folder by (config digest, seed, episode count), so evaluation finds
-them without recomputing.
+the budget and the config digest (``qcsac.sim.config_digest``: benchmark version and
+full config) it was computed for. Labels are cached under the project's cache folder
+by (config digest, budget, seed, episode count); the labels of the default test set
+(seed 0, 500 episodes, default config) ship with the package, so evaluation finds them
+without recomputing. Labels of N episodes serve any evaluation of their first n ≤ N.
 """
 
 from __future__ import annotations
 
+import gzip
 import hashlib
 import json
-import os
+import re
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -24,16 +27,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac._io import write_atomic
 from qcsac.demos.builtin import cache_dir
 from qcsac.learn.evaluation import evaluation_scenarios
 from qcsac.oracle import cem, manoeuvres
 from qcsac.oracle.rollout import progress_score, roll_out
-from qcsac.sim import BatchSim, Outcome, config_digest, full_config
+from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, config_digest, full_config
 
 FORMAT = 1
 """Version of the label file format."""
 ORACLE_REVISION = 1
 """Bump when the search changes what it finds, so cached labels are remade."""
+PACKAGED_DIR = Path(__file__).parent / "data"
+"""Label files that ship with the package (the default test set's)."""
 BANK_HORIZON = 200
 """Steps a bank candidate may take (10 s)."""
 BANK_CHUNK = 48
@@ -116,19 +122,22 @@ class Labels:
             "labels": [label.to_dict() for label in self.labels],
         }
 
+    def first(self, episodes: int) -> Labels:
+        """The labels of test episodes 0 … episodes − 1 (scenario k is the same for any count)."""
+        return Labels(self.seed, self.config_digest, self.budget, self.labels[:episodes], self.timing)
+
     def save(self, path: Path) -> None:
-        """Writes the file atomically (a reader never sees half a file)."""
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(self.to_dict()) + "\n")
-        os.replace(tmp, path)
+        """Writes the file atomically (a reader never sees half a file); ``.gz``: gzipped."""
+        text = json.dumps(self.to_dict()) + "\n"
+        write_atomic(path, gzip.compress(text.encode(), mtime=0) if path.suffix == ".gz" else text)
 
 
 def load_labels(path: Path) -> Labels:
     """Labels from a file written by :meth:`Labels.save`; a wrong file is a ValueError naming it."""
     try:
-        d = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
+        raw = Path(path).read_bytes()
+        d = json.loads(gzip.decompress(raw) if raw[:2] == b"\x1f\x8b" else raw)
+    except (OSError, EOFError, gzip.BadGzipFile, json.JSONDecodeError, UnicodeDecodeError) as e:
         raise ValueError(f"{path}: not a readable oracle label file ({e})") from None
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise ValueError(f"{path}: not an oracle label file of format {FORMAT}")
@@ -155,18 +164,55 @@ def budget(cem_settings: cem.CemSettings) -> dict[str, Any]:
     }
 
 
+def _cache_key(config: dict[str, Any], cem_settings: cem.CemSettings) -> str:
+    """What a label file's name carries: the simulator (its digest: version and config) and the budget."""
+    text = json.dumps([config_digest(config), budget(cem_settings)], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def cache_path(config: dict[str, Any], seed: int, episodes: int, cem_settings: cem.CemSettings) -> Path:
     """Where the labels of (config, seed, episodes, budget) are cached."""
-    key = hashlib.sha256(json.dumps([config, budget(cem_settings)], sort_keys=True).encode()).hexdigest()[:16]
-    return cache_dir() / f"oracle-{key}-seed{seed}-n{episodes}.json"
+    return cache_dir() / f"oracle-{_cache_key(config, cem_settings)}-seed{seed}-n{episodes}.json"
 
 
 def find_labels(
     seed: int, episodes: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None
-) -> Labels | None:
-    """The cached labels of ``qcsac.evaluate``'s scenarios (seed, episodes, config), or None."""
-    path = cache_path(full_config(overrides), seed, episodes, cem_settings or cem.CemSettings())
-    return load_labels(path) if path.is_file() else None
+) -> tuple[Labels, Path] | None:
+    """Labels that cover ``qcsac.evaluate``'s first ``episodes`` test scenarios of ``seed`` and
+    this config (the cache, then the package's), cut to those episodes, with their file; or None."""
+    key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings())
+    pattern = re.compile(rf"oracle-{key}-seed{seed}-n(\d+)\.json(\.gz)?")
+    found = []
+    for folder in (cache_dir(), PACKAGED_DIR):
+        for path in sorted(folder.glob(f"oracle-{key}-seed{seed}-n*.json*")) if folder.is_dir() else []:
+            match = pattern.fullmatch(path.name)
+            if match and int(match.group(1)) >= episodes:
+                found.append((int(match.group(1)), path))
+    if not found:
+        return None
+    path = min(found, key=lambda item: item[0])[1]
+    return load_labels(path).first(episodes), path
+
+
+def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides: dict[str, Any] | None) -> Labels:
+    """``labels`` cut to the first ``episodes`` test scenarios of ``seed``, or a ValueError naming
+    ``path`` when they are another simulator's (benchmark version or config), seed's or scenarios'."""
+    from qcsac.learn.evaluation import evaluation_scenarios
+
+    if labels.config_digest != config_digest(overrides):
+        raise ValueError(
+            f"{path}: labels of another simulator (config digest {labels.config_digest[:16]}, "
+            f"not benchmark {BENCHMARK_VERSION} with this config's {config_digest(overrides)[:16]})"
+        )
+    if labels.seed != seed or len(labels.labels) < episodes:
+        raise ValueError(
+            f"{path}: labels of seed {labels.seed}, {len(labels.labels)} episodes; "
+            f"they do not cover --episodes {episodes} --seed {seed}"
+        )
+    cut = labels.first(episodes)
+    if [label.scenario for label in cut.labels] != evaluation_scenarios(episodes, seed, overrides):
+        raise ValueError(f"{path}: its labels are for other scenarios than --episodes {episodes} --seed {seed}")
+    return cut
 
 
 def _obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
