@@ -122,7 +122,7 @@ class Learner:
             if demo is None:
                 raise ValueError("BC-SAC needs a demonstration batch")
             with self._passes():
-                demo_log_prob = self.actor.log_prob(demo.obs, demo.action)
+                demo_log_prob = self.actor.log_prob(demo.obs, demo.action, s.bc_action_clip)
             actor_loss = actor_loss - s.bc_lambda * demo_log_prob.mean()
         self._step(self.actor_optim, actor_loss, self.actor)
 

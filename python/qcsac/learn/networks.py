@@ -60,10 +60,10 @@ class Actor(MasterWeights):
         log_prob = _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
         return action, log_prob
 
-    def log_prob(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Log π(a|s) of given actions in (−1, 1) (BC-SAC's term on demonstrations)."""
+    def log_prob(self, obs: torch.Tensor, action: torch.Tensor, clip: float = 1.0 - _EPS) -> torch.Tensor:
+        """Log π(a|s) of given actions, clipped to ±``clip`` first (BC-SAC's term on demonstrations)."""
         mean, log_std = self.distribution(obs)
-        clipped = action.clamp(-1.0 + _EPS, 1.0 - _EPS)
+        clipped = action.clamp(-clip, clip)
         pre = torch.atanh(clipped)
         noise = (pre - mean) / log_std.exp()
         return _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)

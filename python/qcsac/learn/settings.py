@@ -68,6 +68,9 @@ class TrainSettings:
     bc_lambda: float = 0.1
     """BC-SAC's weight λ on −log π(a_E|s_E) (the paper gives none; 0.1 keeps the term
     comparable to the Q term early in training, see docs/learners.md)."""
+    bc_action_clip: float = 1.0 - 1e-6
+    """BC-SAC: demonstration actions are clipped to ±this before log π(a_E|s_E) (the
+    tanh-squashed π has no density at ±1, where a tenth of the demonstrations' steering sits)."""
     fer_scale: float = 0.5
     """FER: the half-normal's σ as a share of the buffer's current size (smaller focuses
     harder on recent data)."""
@@ -111,6 +114,8 @@ class TrainSettings:
             raise ValueError(
                 f"--demos has no effect on {self.method} without --qnfd or --sddu (it uses no demonstrations)"
             )
+        if not 0.0 < self.bc_action_clip < 1.0:
+            raise ValueError(f"bc_action_clip must be in (0, 1), got {self.bc_action_clip}")
         if self.fer_scale <= 0.0:
             raise ValueError(f"fer_scale must be > 0, got {self.fer_scale}")
 
