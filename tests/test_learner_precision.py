@@ -21,8 +21,9 @@ from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
-from qcsac.learn.trainer import CHECKPOINT, Trainer
+from qcsac.learn.trainer import Trainer
 from qcsac.learn.transitions import Batch
+from qcsac.run_folder import CHECKPOINT
 
 OBS, ACT, HIDDEN, ROWS = 98, 2, 64, 64
 METHODS = ["qcsac", "sac", "bcsac", "bc"]

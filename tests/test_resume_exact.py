@@ -17,7 +17,8 @@ from conftest import assert_same_run_state, run_metrics
 from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import TrainSettings
-from qcsac.learn.trainer import CHECKPOINT, Trainer, TrainingInterruptedError
+from qcsac.learn.trainer import Trainer, TrainingInterruptedError
+from qcsac.run_folder import CHECKPOINT
 
 EPISODES = 5
 TINY: dict[str, Any] = {"hidden": 16, "batch_size": 16, "demo_batch_size": 16, "learning_starts": 16, "eval_every": 0,

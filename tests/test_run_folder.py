@@ -34,7 +34,7 @@ from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import TrainSettings, field_docs
 from qcsac.learn.trainer import Trainer
-from qcsac.sim import BatchSim
+from qcsac.sim import BENCHMARK_VERSION, BatchSim, config_digest
 from qcsac.train import build_parser
 from qcsac.train import main as train_main
 
@@ -166,9 +166,10 @@ def test_config_json_records_provenance(demo_file: Path, tmp_path: Path) -> None
     versions, digests = config["versions"], config["digests"]
     assert len(versions["git_revision"]) == 40 or versions["git_revision"] == "unknown"
     assert versions["git_dirty"] in (True, False, None)
+    # One digest of the simulator everywhere: the benchmark version and the full config.
     sim_config = BatchSim(1, seed=0, config={"road": {"friction": 0.6}}).config()
-    canonical = json.dumps(sim_config, sort_keys=True, separators=(",", ":"))
-    assert digests["sim_config_sha256"] == hashlib.sha256(canonical.encode()).hexdigest()
+    body = json.dumps({"benchmark": BENCHMARK_VERSION, "config": sim_config}, sort_keys=True)
+    assert digests["sim_config_sha256"] == hashlib.sha256(body.encode()).hexdigest() == config_digest(sim_config)
     assert digests["demo_set_sha256"] == hashlib.sha256(demo_file.read_bytes()).hexdigest()
 
 

@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 
 from conftest import run_metrics
-from qcsac.learn import trainer
+from qcsac import run_folder
 from qcsac.learn.settings import TrainSettings
 from qcsac.sweep import grid, rundir
 from qcsac.sweep.__main__ import main as sweep_main
@@ -160,13 +160,16 @@ def test_dry_run_lists_states_and_commands(tmp_path: Path, capsys: pytest.Captur
 
 
 def test_a_folders_state_decides_how_its_run_starts(tmp_path: Path) -> None:
-    assert rundir.CHECKPOINT == trainer.CHECKPOINT and rundir.PREVIOUS_CHECKPOINT in trainer.RUN_FILES
+    assert (
+        run_folder.PREVIOUS_CHECKPOINT in run_folder.TRAINED_FILES
+        and run_folder.SUMMARY not in run_folder.TRAINED_FILES
+    )
     assert rundir.begin_state(tmp_path, 5) == "new"
     (tmp_path / "metrics.csv").write_text("episode\n1\n")
     assert rundir.begin_state(tmp_path, 5) == "new", "killed before its first checkpoint: starts over"
-    (tmp_path / rundir.CHECKPOINT).write_bytes(b"")
+    (tmp_path / run_folder.CHECKPOINT).write_bytes(b"")
     assert rundir.begin_state(tmp_path, 5) == "unfinished"
-    (tmp_path / rundir.SUMMARY).write_text(json.dumps({"episodes": 5}))
+    (tmp_path / run_folder.SUMMARY).write_text(json.dumps({"episodes": 5}))
     assert rundir.begin_state(tmp_path, 5) == "finished"
     assert rundir.begin_state(tmp_path, 6) == "unfinished", "a raised target resumes the run"
 
@@ -201,7 +204,7 @@ def test_local_sweep_finishes_every_run(local_sweep: tuple[Path, int, dict[str, 
         assert run["episodes"] == run["target_episodes"] == 2 and run["wall_s"] > 0
         assert (run["held_out"]["episode"], run["held_out"]["scenarios"]) == (2, 2)
         assert len(run_metrics(root / name)) == 2
-        assert "new run:" in (root / name / rundir.LOG).read_text()
+        assert "new run:" in (root / name / run_folder.LOG).read_text()
     assert summary["totals"] | {"wall_s": 0} == {
         "runs": 2, "finished": 2, "broken": 0, "interrupted": 0, "pending": 0, "skipped": 0, "episodes": 4, "wall_s": 0,
     }  # fmt: skip
@@ -210,12 +213,12 @@ def test_local_sweep_finishes_every_run(local_sweep: tuple[Path, int, dict[str, 
 
 def test_rerun_skips_finished_runs(local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path) -> None:
     root, _, _ = local_sweep
-    logs = {p: p.read_text() for p in root.glob(f"*/{rundir.LOG}")}
+    logs = {p: p.read_text() for p in root.glob(f"*/{run_folder.LOG}")}
     status, summary = sweep(root, *GRID, summary=tmp_path / "rerun.json")
     assert status == 0
     assert {(r["began_as"], r["state"], r["exit_code"]) for r in summary["runs"]} == {("finished", "finished", None)}
     assert summary["totals"]["skipped"] == 2
-    assert {p: p.read_text() for p in root.glob(f"*/{rundir.LOG}")} == logs, "no train was started"
+    assert {p: p.read_text() for p in root.glob(f"*/{run_folder.LOG}")} == logs, "no train was started"
 
 
 def test_raising_the_target_resumes_runs_from_their_checkpoints(
@@ -229,7 +232,7 @@ def test_raising_the_target_resumes_runs_from_their_checkpoints(
     (run,) = summary["runs"]
     assert (run["name"], run["began_as"], run["state"], run["episodes"]) == (S0, "unfinished", "finished", 3)
     assert run_metrics(root / S0)[:2] == before
-    assert f"--resume {root / S0}" in (root / S0 / rundir.LOG).read_text()
+    assert f"--resume {root / S0}" in (root / S0 / run_folder.LOG).read_text()
     assert [r["episode"] for r in json.loads((root / S0 / "config.json").read_text())["resumes"]] == [2]
 
 

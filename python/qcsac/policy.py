@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from qcsac.extras import require
+from qcsac.run_folder import policy_path
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor
@@ -32,11 +33,7 @@ def load_actor(path: str | Path) -> Actor:
     from qcsac.learn import checkpoint
     from qcsac.learn.networks import Actor
 
-    p = Path(path)
-    if p.is_dir():
-        p = p / "policy.pt"
-    if not p.is_file():
-        raise FileNotFoundError(f"no policy at {p}")
+    p = policy_file(path)
     state = checkpoint.load(p)
     if "actor" in state:
         weights = state["actor"]
@@ -55,8 +52,7 @@ def load_actor(path: str | Path) -> Actor:
 
 def policy_file(path: str | Path) -> Path:
     """The file a policy is read from: a run directory's ``policy.pt``, else ``path`` itself."""
-    p = Path(path)
-    p = p / "policy.pt" if p.is_dir() else p
+    p = policy_path(Path(path))
     if not p.is_file():
         raise FileNotFoundError(f"no policy at {p}")
     return p

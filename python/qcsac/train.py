@@ -22,7 +22,8 @@ from typing import Any, NoReturn
 
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
-from qcsac.learn.trainer import CHECKPOINT, Trainer, TrainingDivergedError, TrainingInterruptedError, resume_settings
+from qcsac.learn.trainer import Trainer, TrainingDivergedError, TrainingInterruptedError, resume_settings
+from qcsac.run_folder import CHECKPOINT
 
 SWITCHES = ("qnfd", "sddu", "fer")
 CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": PRECISIONS}

@@ -9,8 +9,6 @@ revision with a dirty flag, and digests of the simulator config and the demo set
 from __future__ import annotations
 
 import csv
-import hashlib
-import json
 import os
 import platform
 import subprocess
@@ -18,25 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-METRICS = (
-    "episode",
-    "env_steps",
-    "updates",
-    "return",
-    "length",
-    "outcome",
-    "demo_episodes",
-    "demo_transitions",
-    "demo_mean_return",
-    "sddu_appended",
-    "alpha",
-    "critic_loss",
-    "actor_loss",
-    "mean_c",
-    "nonzero_c",
-    "wall_s",
-)
-"""Columns of ``metrics.csv``, one row per training episode."""
+from qcsac.run_folder import METRICS, METRICS_FILE, TENSORBOARD, read_metrics, write_metrics
 
 
 def _git(*args: str) -> str | None:
@@ -68,47 +48,14 @@ def versions() -> dict[str, Any]:
     }
 
 
-def json_digest(data: Any) -> str:
-    """sha256 of the canonical JSON of ``data`` (sorted keys, no whitespace)."""
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode()).hexdigest()
-
-
-def file_digest(path: Path) -> str:
-    """sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Writes JSON through a temporary file and a rename."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w") as f:
-        f.write(json.dumps(data, indent=2, sort_keys=True) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 class RunLog:
     """Appends metrics rows to ``metrics.csv`` and scalars to TensorBoard."""
 
     def __init__(self, out: Path, keep_rows: int | None) -> None:
         """``keep_rows``: on resume, the checkpoint's episode count (later rows and events are dropped)."""
-        self.path = out / "metrics.csv"
-        rows: list[dict[str, str]] = []
-        if keep_rows is not None and self.path.exists():
-            with self.path.open(newline="") as f:
-                rows = list(csv.DictReader(f))[:keep_rows]
-        tmp = self.path.with_name(".metrics.csv.tmp")
-        with tmp.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=METRICS)
-            writer.writeheader()
-            writer.writerows(rows)
-        os.replace(tmp, self.path)
+        self.path = out / METRICS_FILE
+        # On resume the rows up to the checkpoint, a torn last one left out (with a warning).
+        write_metrics(self.path, read_metrics(self.path)[:keep_rows] if keep_rows is not None else [])
         self.file = self.path.open("a", newline="")
         self.writer = csv.DictWriter(self.file, fieldnames=METRICS)
         try:
@@ -116,7 +63,7 @@ class RunLog:
 
             # Steps are episode numbers: everything logged after the checkpoint goes.
             purge = None if keep_rows is None else keep_rows + 1
-            self.tb: Any = SummaryWriter(str(out / "tb"), purge_step=purge)
+            self.tb: Any = SummaryWriter(str(out / TENSORBOARD), purge_step=purge)
         except ImportError:  # tensorboard is a dependency; a broken install should not stop training
             self.tb = None
 

@@ -15,7 +15,6 @@ next step with a checkpoint, and a kill at any moment leaves a loadable checkpoi
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import shutil
 import signal
@@ -31,21 +30,28 @@ from typing import Any
 import numpy as np
 import torch
 
+from qcsac._io import file_digest
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.evaluation import HELD_OUT_SEED_BASE, play_episodes, summarize
 from qcsac.learn.learner import Learner
-from qcsac.learn.run_log import RunLog, file_digest, versions, write_json_atomic
+from qcsac.learn.run_log import RunLog, versions
 from qcsac.learn.sddu import initial_mean_return, offer_episode
 from qcsac.learn.settings import RESUMABLE, TrainSettings
 from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
+from qcsac.run_folder import (
+    CHECKPOINT,
+    EVALS,
+    POLICY,
+    TRAINED_FILES,
+    append_jsonl,
+    record_resume,
+    trim_evals,
+    write_config,
+)
 from qcsac.sim import BatchSim, Outcome, config_digest
 
-CHECKPOINT = "checkpoint.pt"
-POLICY = "policy.pt"
 FORMAT = 2
-RUN_FILES = ("config.json", "metrics.csv", "eval.jsonl", CHECKPOINT, "checkpoint.prev.pt", POLICY, "tb")
-"""What a run writes into its folder (and ``force`` removes)."""
 
 
 class TrainingDivergedError(RuntimeError):
@@ -108,7 +114,7 @@ def check_device(device: str) -> None:
 
 def prepare_folder(out: Path, force: bool) -> None:
     """An empty run folder: an existing run is an error unless ``force`` removes it."""
-    existing = [name for name in RUN_FILES if (out / name).exists()]
+    existing = [name for name in TRAINED_FILES if (out / name).exists()]
     if existing and not force:
         raise RunFolderError(
             f"{out} already holds a run ({', '.join(existing)}); continue it with --resume {out}, "
@@ -161,8 +167,8 @@ class Trainer:
             self._record_resume()
         else:
             prepare_folder(out, force)
-            write_json_atomic(
-                out / "config.json",
+            write_config(
+                out,
                 {
                     "settings": settings.to_dict(),
                     "versions": versions(),
@@ -176,12 +182,7 @@ class Trainer:
         self.log = RunLog(out, keep_rows=self.episodes_done if resume is not None else None)
 
     def _record_resume(self) -> None:
-        """config.json keeps the original provenance and lists each resume with its own."""
-        path = self.out / "config.json"
-        config = json.loads(path.read_text()) if path.exists() else {}
-        config["settings"] = self.settings.to_dict()
-        config.setdefault("resumes", []).append({"episode": self.episodes_done, "versions": versions()})
-        write_json_atomic(path, config)
+        record_resume(self.out, self.settings.to_dict(), self.episodes_done, {"versions": versions()})
 
     def run(self, progress: bool = True) -> dict[str, Any]:
         """Trains until ``settings.episodes`` episodes are done; returns the final summary.
@@ -220,7 +221,7 @@ class Trainer:
                     if _crossed(before, self.episodes_done, s.eval_every):
                         summary = self.evaluate_held_out()
                         self.log.evaluation(self.episodes_done, summary)
-                        _append_jsonl(self.out / "eval.jsonl", {"episode": self.episodes_done, **summary})
+                        append_jsonl(self.out / EVALS, {"episode": self.episodes_done, **summary})
                         self.last_eval = (self.episodes_done, float(summary["success_rate"]))
                         if progress:
                             line = f"episode {self.episodes_done}: held-out success {summary['success_rate']:.3f}"
@@ -391,12 +392,7 @@ class Trainer:
         )
         torch.set_rng_state(state["torch_rng"])
         self.last_eval = state["last_eval"]
-        evals = self.out / "eval.jsonl"
-        if evals.exists():
-            kept = [
-                line for line in evals.read_text().splitlines() if json.loads(line)["episode"] <= self.episodes_done
-            ]
-            evals.write_text("".join(line + "\n" for line in kept))
+        trim_evals(self.out, self.episodes_done)
 
 
 def _recent_means(recent: deque[tuple[float, bool]]) -> dict[str, str]:
@@ -407,8 +403,3 @@ def _recent_means(recent: deque[tuple[float, bool]]) -> dict[str, str]:
 
 def _crossed(before: int, after: int, every: int) -> bool:
     return every > 0 and after // every > before // every
-
-
-def _append_jsonl(path: Path, row: dict[str, Any]) -> None:
-    with path.open("a") as f:
-        f.write(json.dumps(row) + "\n")

@@ -18,7 +18,7 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     oracle's labels where cached) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
     from qcsac import evaluate
-    from qcsac.learn.run_log import write_json_atomic
+    from qcsac._io import write_json
 
     out = run_.path / score_file_name(seed, episodes)
     if out.exists() and "run_episodes" not in json.loads(out.read_text()):
@@ -38,7 +38,7 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     if status != 0:
         raise UsageError(f"scoring {run_.path} failed")
     summary = json.loads(tmp.read_text()) | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed}
-    write_json_atomic(out, summary)
+    write_json(out, summary)
     tmp.unlink()
 
 

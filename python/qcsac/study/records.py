@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import csv
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from qcsac.learn.run_log import file_digest
+from qcsac._io import file_digest
+from qcsac.run_folder import CONFIG, EVALS, METRICS_FILE, POLICY, read_json, read_jsonl, read_metrics
 
 
 def score_file_name(eval_seed: int, episodes: int) -> str:
@@ -58,48 +57,36 @@ class RunRecord:
 
 def _metrics(path: Path) -> dict[int, tuple[int, float]]:
     """Episode → (env steps, training wall seconds) from metrics.csv. A run still
-    training may have a last row half written: rows that do not parse are left out."""
-    if not path.exists():
-        return {}
+    training may have a last row half written: it is left out."""
     cost = {}
-    with path.open(newline="") as f:
-        for r in csv.DictReader(f):
-            try:
-                cost[int(r["episode"])] = (int(r["env_steps"]), float(r["wall_s"]))
-            except (KeyError, TypeError, ValueError):
-                continue
+    for r in read_metrics(path, quiet=True):
+        try:
+            cost[int(r["episode"])] = (int(r["env_steps"]), float(r["wall_s"]))
+        except (KeyError, TypeError, ValueError):
+            continue
     return cost
 
 
 def policy_digest(path: Path) -> str | None:
     """sha256 of the run's policy.pt (None without one): a score is of these weights."""
-    policy = path / "policy.pt"
+    policy = path / POLICY
     return file_digest(policy) if policy.exists() else None
-
-
-def _read_json(path: Path) -> Any:
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: not JSON ({err.msg} at line {err.lineno})") from err
 
 
 def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRecord:
     """The record of the run folder ``path`` (it must hold config.json), with its test
     evaluation of (``eval_seed``, ``eval_episodes``) where one scored its current policy."""
-    config = _read_json(path / "config.json")
+    config = read_json(path / CONFIG)
     settings = config.get("settings") if isinstance(config, dict) else None
     if not isinstance(settings, dict) or not {"seed", "episodes"} <= set(settings):
-        raise ValueError(f"{path / 'config.json'}: not a qcsac.train run (no settings with seed and episodes)")
-    cost = _metrics(path / "metrics.csv")
+        raise ValueError(f"{path / CONFIG}: not a qcsac.train run (no settings with seed and episodes)")
+    cost = _metrics(path / METRICS_FILE)
     curve = []
-    evals = path / "eval.jsonl"
-    for line in evals.read_text().splitlines() if evals.exists() else []:
+    for row in read_jsonl(path / EVALS, quiet=True):
         try:
-            row = json.loads(line)
             episode = int(row["episode"])
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-            continue  # a line still being written
+        except (KeyError, TypeError, ValueError):
+            continue
         if episode not in cost:
             continue  # its metrics row is not flushed yet
         steps, wall = cost[episode]
@@ -107,7 +94,7 @@ def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRec
     last = max(cost) if cost else 0
     steps, wall = cost.get(last, (0, 0.0))
     test_path = path / score_file_name(eval_seed, eval_episodes)
-    test = _read_json(test_path) if test_path.exists() else None
+    test = read_json(test_path) if test_path.exists() else None
     if test is not None and (test.get("run_episodes") != last or test.get("policy_sha256") != policy_digest(path)):
         test = None  # scored before the run trained on, or before it was trained again
     return RunRecord(path, settings, curve, last, steps, wall, test)
@@ -118,9 +105,9 @@ def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = 500) -> list[
     name (see :func:`load_run`)."""
     if not root.is_dir():
         raise ValueError(f"{root} is not a folder")
-    if (root / "config.json").exists():
+    if (root / CONFIG).exists():
         return [load_run(root, eval_seed, eval_episodes)]
-    runs = [load_run(p, eval_seed, eval_episodes) for p in sorted(root.iterdir()) if (p / "config.json").exists()]
+    runs = [load_run(p, eval_seed, eval_episodes) for p in sorted(root.iterdir()) if (p / CONFIG).exists()]
     if not runs:
         raise ValueError(f"{root} holds no run folders (no */config.json)")
     return runs

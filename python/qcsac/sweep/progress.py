@@ -17,6 +17,7 @@ import time
 from collections.abc import Sequence
 from typing import TextIO
 
+from qcsac import run_folder
 from qcsac.sweep import rundir
 from qcsac.sweep.grid import RunSpec
 from qcsac.sweep.runner import RunResult
@@ -73,7 +74,7 @@ class ProgressView:
         if spec.name in self.results:
             return self.results[spec.name].state
         try:
-            written = (spec.out / rundir.LOG).stat().st_mtime
+            written = (spec.out / run_folder.LOG).stat().st_mtime
         except OSError:
             return "queued"
         return "running" if written >= self.started_at - 1.0 else "queued"

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from qcsac import run_folder
 from qcsac.sweep import rundir
 from qcsac.sweep.grid import RunSpec
 from qcsac.sweep.runner import RunResult
@@ -29,7 +30,7 @@ def run_entry(spec: RunSpec, result: RunResult) -> dict[str, Any]:
         "target_episodes": spec.target_episodes,
         "env_steps": progress.env_steps,
         "held_out": rundir.held_out(spec.out),
-        "log": str(spec.out / rundir.LOG),
+        "log": str(spec.out / run_folder.LOG),
         "error": result.error,
     }
 

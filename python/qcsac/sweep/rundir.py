@@ -10,35 +10,27 @@ from ``metrics.csv``, read incrementally, and the held-out success from ``eval.j
 from __future__ import annotations
 
 import csv
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-CHECKPOINT = "checkpoint.pt"
-PREVIOUS_CHECKPOINT = "checkpoint.prev.pt"
-"""Train's checkpoint files (``qcsac.learn.trainer``; named here so the driver needs no torch)."""
-SUMMARY = "summary.json"
-"""train's final summary (its ``--json``): episodes, env_steps, updates, wall_s, out."""
-LOG = "train.log"
-"""The run's stdout and stderr, appended by every attempt after a header line."""
+from qcsac.run_folder import (
+    CHECKPOINT,
+    EVALS,
+    LOG,
+    METRICS_FILE,
+    PREVIOUS_CHECKPOINT,
+    read_jsonl,
+    read_summary,
+)
 
 Begin = Literal["new", "unfinished", "finished"]
 
 
-def summary(out: Path) -> dict[str, Any] | None:
-    """train's final summary, or None when the run never ended (or the file is damaged)."""
-    try:
-        data = json.loads((out / SUMMARY).read_text())
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) else None
-
-
 def begin_state(out: Path, target_episodes: int) -> Begin:
     """How a run must start: ``finished`` (skip), ``unfinished`` (resume) or ``new``."""
-    done = summary(out)
+    done = read_summary(out)
     if done is not None and int(done.get("episodes", 0)) >= target_episodes:
         return "finished"
     if (out / CHECKPOINT).is_file() or (out / PREVIOUS_CHECKPOINT).is_file():
@@ -49,16 +41,13 @@ def begin_state(out: Path, target_episodes: int) -> Begin:
 def held_out(out: Path) -> dict[str, Any] | None:
     """The last periodic held-out evaluation: episode, success_rate, scenarios; None if none."""
     try:
-        lines = (out / "eval.jsonl").read_text().splitlines()
-    except OSError:
+        rows = read_jsonl(out / EVALS, quiet=True)  # a live run may be writing the last line
+    except (OSError, ValueError):
         return None
-    for line in reversed(lines):
-        try:
-            row = json.loads(line)
-        except ValueError:  # a line being written
-            continue
-        return {"episode": row["episode"], "success_rate": row["success_rate"], "scenarios": row["episodes"]}
-    return None
+    if not rows:
+        return None
+    row = rows[-1]
+    return {"episode": row["episode"], "success_rate": row["success_rate"], "scenarios": row["episodes"]}
 
 
 def log_tail(out: Path, lines: int = 8) -> list[str]:
@@ -92,7 +81,7 @@ class MetricsReader:
 
     def __init__(self, out: Path) -> None:
         """Nothing is read before the first :meth:`read`."""
-        self.path = out / "metrics.csv"
+        self.path = out / METRICS_FILE
         self._inode: int | None = None
         self._offset = 0
         self._columns: list[str] = []

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
+from qcsac import run_folder
 from qcsac.sweep import rundir
 from qcsac.sweep.grid import RunSpec
 
@@ -51,7 +52,15 @@ def command(spec: RunSpec, began_as: rundir.Begin) -> list[str]:
     """The train command line that starts or resumes ``spec`` from a folder in state ``began_as``."""
     where = ["--resume", str(spec.out)] if began_as == "unfinished" else ["--out", str(spec.out), "--force"]
     # --force only replaces the files of a run that never reached a checkpoint (nothing to resume).
-    return [sys.executable, "-m", "qcsac.train", *spec.train_flags(), *where, "--json", str(spec.out / rundir.SUMMARY)]
+    return [
+        sys.executable,
+        "-m",
+        "qcsac.train",
+        *spec.train_flags(),
+        *where,
+        "--json",
+        str(spec.out / run_folder.SUMMARY),
+    ]
 
 
 def execute(
@@ -70,7 +79,7 @@ def execute(
     threads = str(torch_threads)
     env = {**os.environ, "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
     start = time.perf_counter()
-    with (spec.out / rundir.LOG).open("a") as log:
+    with (spec.out / run_folder.LOG).open("a") as log:
         log.write(f"# qcsac.sweep {time.strftime('%Y-%m-%dT%H:%M:%S')} {began_as} run: {shlex.join(argv)}\n")
         log.flush()
         child = subprocess.Popen(

@@ -1,0 +1,169 @@
+"""A training run's folder: its file names, the one reader of each file, and how each is
+rewritten (atomically, so nothing a user saved is ever half-written).
+
+Torch-free: the sweep's driver, the study and policy loading read folders without it.
+
+| file | what | written by |
+|---|---|---|
+| ``config.json`` | settings and provenance (versions, git, digests, CPU); each resume appended | train |
+| ``metrics.csv`` | one row per training episode (:data:`METRICS`) | train |
+| ``eval.jsonl`` | one periodic held-out evaluation per line | train |
+| ``checkpoint.pt``, ``checkpoint.prev.pt`` | the run's whole state, and the one before | train |
+| ``policy.pt`` | the deployable actor | train |
+| ``summary.json`` | train's final summary (``--json``), after the last checkpoint | train |
+| ``train.log`` | each attempt's output, after a header line | the sweep |
+| ``tb/`` | TensorBoard events | train |
+
+A run killed while appending (a full disk, a power cut) can leave a torn last line in
+``metrics.csv`` or ``eval.jsonl``: the readers drop it with one warning naming the file,
+and the next rewrite (a resume) leaves it out.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from qcsac._io import write_atomic, write_json
+
+CONFIG = "config.json"
+METRICS_FILE = "metrics.csv"
+EVALS = "eval.jsonl"
+CHECKPOINT = "checkpoint.pt"
+PREVIOUS_CHECKPOINT = "checkpoint.prev.pt"
+POLICY = "policy.pt"
+SUMMARY = "summary.json"
+LOG = "train.log"
+TENSORBOARD = "tb"
+TRAINED_FILES = (CONFIG, METRICS_FILE, EVALS, CHECKPOINT, PREVIOUS_CHECKPOINT, POLICY, TENSORBOARD)
+"""What training writes into a folder (and ``train --force`` removes)."""
+
+METRICS = (
+    "episode",
+    "env_steps",
+    "updates",
+    "return",
+    "length",
+    "outcome",
+    "demo_episodes",
+    "demo_transitions",
+    "demo_mean_return",
+    "sddu_appended",
+    "alpha",
+    "critic_loss",
+    "actor_loss",
+    "mean_c",
+    "nonzero_c",
+    "wall_s",
+)
+"""Columns of ``metrics.csv``, one row per training episode."""
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr."""
+    print(f"warning: {message}", file=sys.stderr, flush=True)
+
+
+def _complete_lines(path: Path, quiet: bool) -> list[str]:
+    """The file's lines; a last line without its newline (torn) is dropped, with a warning."""
+    text = path.read_text(errors="replace")
+    lines = text.split("\n")
+    torn = lines.pop()  # "" when the file ends with a newline
+    if torn and not quiet:
+        warn(f"{path}: its last line is torn ({len(torn)} characters, no newline); left out")
+    return lines
+
+
+def read_jsonl(path: Path, quiet: bool = False) -> list[dict[str, Any]]:
+    """The rows of a JSON-lines file ([] if absent). A torn last line is left out (with a
+    warning unless ``quiet``: a live run may be writing it); a bad line elsewhere is a
+    ValueError naming the file and line."""
+    if not path.exists():
+        return []
+    rows = []
+    for number, line in enumerate(_complete_lines(path, quiet), 1):
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}, line {number}: not JSON ({err.msg})") from None
+        if not isinstance(row, dict):
+            raise ValueError(f"{path}, line {number}: not a JSON object")
+        rows.append(row)
+    return rows
+
+
+def read_metrics(path: Path, quiet: bool = False) -> list[dict[str, str]]:
+    """The rows of ``metrics.csv`` as text ([] if absent), a torn last row left out."""
+    if not path.exists():
+        return []
+    lines = _complete_lines(path, quiet)
+    rows = list(csv.DictReader(io.StringIO("\n".join(lines) + "\n"))) if lines else []
+    return [r for r in rows if None not in r.values() and None not in r]
+
+
+def write_metrics(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Rewrites ``metrics.csv`` with ``rows`` atomically (a resume cuts it back to its checkpoint)."""
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=METRICS, lineterminator="\r\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomic(path, text.getvalue())
+
+
+def trim_evals(out: Path, episodes: int) -> None:
+    """Keeps the held-out evaluations up to ``episodes`` (a resume's checkpoint), atomically."""
+    path = out / EVALS
+    if path.exists():
+        kept = [row for row in read_jsonl(path) if int(row["episode"]) <= episodes]
+        write_atomic(path, "".join(json.dumps(row) + "\n" for row in kept))
+
+
+def append_jsonl(path: Path, row: dict[str, Any]) -> None:
+    """Appends one row (one line, one write)."""
+    with path.open("a") as f:
+        f.write(json.dumps(row) + "\n")
+
+
+def read_json(path: Path) -> Any:
+    """A JSON file's content; an unreadable one is a ValueError naming it."""
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not JSON ({err.msg} at line {err.lineno})") from None
+
+
+def write_config(out: Path, config: dict[str, Any]) -> None:
+    """Writes ``config.json`` atomically, keys sorted."""
+    write_atomic(out / CONFIG, json.dumps(config, indent=2, sort_keys=True) + "\n")
+
+
+def record_resume(out: Path, settings: dict[str, Any], episode: int, provenance: dict[str, Any]) -> None:
+    """``config.json`` keeps the original provenance and lists each resume with its own."""
+    path = out / CONFIG
+    config = read_json(path) if path.exists() else {}
+    config["settings"] = settings
+    config.setdefault("resumes", []).append({"episode": episode, **provenance})
+    write_config(out, config)
+
+
+def read_summary(out: Path) -> dict[str, Any] | None:
+    """train's final summary, or None when the run never ended (or the file is damaged)."""
+    try:
+        data = json.loads((out / SUMMARY).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def write_summary(path: Path, summary: dict[str, Any]) -> None:
+    """train's ``--json``: written atomically, so a reader never takes half a summary for a finished run."""
+    write_json(path, summary)
+
+
+def policy_path(path: Path) -> Path:
+    """A run folder's ``policy.pt``; any other path as it is."""
+    return path / POLICY if path.is_dir() else path
