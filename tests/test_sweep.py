@@ -27,7 +27,7 @@ from qcsac.sweep.runner import RunResult
 from qcsac.train import build_parser as train_parser
 
 TINY = [
-    "episodes=2", "hidden=16", "batch_size=32", "demo_batch_size=32", "learning_starts=16",
+    "episodes=2", "hidden=16", "batch_size=32", "demo_batch_size=32", "learning_starts=32",
     "buffer_size=2000", "eval_every=2", "eval_episodes=2",
 ]  # fmt: skip
 GRID = ["--methods", "sac", "--seeds", "0", "1"]

@@ -150,3 +150,91 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert train_main(["--method", "bc", "--qnfd", "--out", str(tmp_path / "bc")]) == 2
     assert "QNfD" in capsys.readouterr().err
     assert not (tmp_path / "bc").exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "words"),
+    [
+        (["--buffer-size", "10"], "cannot hold one batch"),
+        (["--batch-size", "100000"], "less than batch_size"),
+        (["--learning-starts", "-1"], "learning_starts must be at least 0"),
+        (["--episodes", "1", "--learning-starts", "700"], "beyond the run's reach"),
+        (["--eval-episodes", "0"], "eval_episodes must be at least 1"),
+        (["--eval-episodes", "-1"], "eval_episodes must be at least 1"),
+        (["--initial-alpha", "-1"], "initial_alpha must be a positive number"),
+        (["--initial-alpha", "0"], "initial_alpha must be a positive number"),
+        (["--checkpoint-every", "-1"], "checkpoint_every must be at least 0"),
+        (["--buffer-size", "100000000"], "GiB for the replay buffer"),
+        (["--config", "not json"], "not JSON"),
+    ],
+)
+def test_settings_that_cannot_train_are_refused_before_anything_is_written(
+    flags: list[str], words: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) if flags[0] == "--config" else _no_exit() as e:
+        status = train_main([*flags, "--out", str(out)])
+    code = e.value.code if e is not None and hasattr(e, "value") else status
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and words in err, err
+    assert not out.exists()
+
+
+class _no_exit:  # noqa: N801 - a stand-in for pytest.raises where nothing is raised
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> bool:
+        return False
+
+
+def test_folders_that_cannot_be_written_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    for out in (a_file, a_file / "run", Path("/sys/qcsac-run")):
+        assert train_main(["--episodes", "1", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "error" in err, err
+    assert a_file.read_text() == "x"
+
+
+def test_bf16_without_matrix_units_is_refused_unless_forced(
+    demo_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from qcsac.learn import hardware
+
+    slow = {"fp32_gflops": 77.0, "bf16_gflops": 1.5, "bf16_speedup": 1.5 / 77.0}
+    monkeypatch.setattr(hardware, "has_bf16_units", lambda cap=None: False)
+    monkeypatch.setattr(hardware, "measure_bf16", lambda seconds=0.3: dict(slow))
+    base = ["--episodes", "1", "--demos", str(demo_file), *TINY]
+    assert train_main([*base, "--precision", "bf16", "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert "51.3x slower" in err and "--precision fp32" in err and not (tmp_path / "a").exists()
+    assert train_main([*base, "--precision", "bf16", "--force-precision", "--out", str(tmp_path / "b")]) == 0
+    # auto measures and picks fp32 here; config.json records the check and the CPU.
+    assert train_main([*base, "--precision", "auto", "--out", str(tmp_path / "c")]) == 0
+    config = json.loads((tmp_path / "c" / "config.json").read_text())
+    assert config["settings"]["precision"] == "fp32"
+    assert config["hardware"]["precision_check"]["chose"] == "fp32"
+    assert config["hardware"]["cpu"] and "amx_bf16" in config["hardware"]
+    assert config["hardware"]["torch_threads"] == 1
+
+
+def test_a_run_without_gradient_steps_says_so(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    flags = ["--episodes", "1", "--learning-starts", "300", "--demos", str(demo_file), "--out", str(out)]
+    assert train_main([*flags, "--hidden", "16", "--eval-every", "0"]) == 0
+    err = capsys.readouterr().err
+    assert "no gradient step was taken" in err
+    assert checkpoint.load(out / "policy.pt")["updates"] == 0
+    load_policy(out)
+    assert "untrained actor" in capsys.readouterr().err
+
+
+def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        train_main(["--help"])
+    text = capsys.readouterr().out
+    assert ":data:" not in text and "``" not in text and "--threads" in text

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from collections.abc import Callable
 from typing import Any, NoReturn
@@ -27,10 +28,18 @@ class UsageError(Exception):
     """A mistake in what the user asked for; the message is the line to print."""
 
 
+def plain(text: str) -> str:
+    """Docstring text as help text: Sphinx roles and literal quotes dropped (":data:`X`" → "X")."""
+    return re.sub(r":\w+:`~?([^`]*)`", r"\1", text).replace("``", "")
+
+
 class Parser(argparse.ArgumentParser):
-    """An argument parser that reports a mistake in one line and accepts ``--debug``."""
+    """An argument parser that reports a mistake in one line, accepts ``--debug`` and shows
+    docstring text plain."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
+        if kwargs.get("description"):
+            kwargs["description"] = plain(kwargs["description"])
         super().__init__(*args, **kwargs)
         self.add_argument(DEBUG_FLAG, action="store_true", help="show the full traceback on an error")
 

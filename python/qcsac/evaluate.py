@@ -55,6 +55,21 @@ def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any
     }
 
 
+def table(name: str, summary: dict[str, Any], failures: list[str]) -> str:
+    """The Table I row as an aligned Markdown table (header, rule, row)."""
+    head = ["policy", "success rate", "success", "fail", *failures]
+    o = summary["outcomes"]
+    row = [name, f"{100 * summary['success_rate']:.1f}%", str(summary["success"]), str(summary["fail"])]
+    row += [str(o[f]) for f in failures]
+    width = [max(len(h), len(r)) for h, r in zip(head, row)]
+    lines = [
+        "| " + " | ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(head, width))) + " |",
+        "|" + "|".join(("-" * (w + 1) + ":") if i else ("-" * (w + 2)) for i, w in enumerate(width)) + "|",
+        "| " + " | ".join(r.ljust(w) if i == 0 else r.rjust(w) for i, (r, w) in enumerate(zip(row, width))) + " |",
+    ]
+    return "\n".join(lines)
+
+
 def pick_videos(outcomes: list[Outcome], count: int) -> list[int]:
     """Up to ``count`` test episodes to record: failures and successes alternately, in episode order."""
     failures = [k for k, o in enumerate(outcomes) if o is not Outcome.SUCCESS]
@@ -139,11 +154,7 @@ def _main(argv: list[str] | None = None) -> int:
     summary["episode_returns"] = [round(float(r), 4) for r in returns]
     o = summary["outcomes"]
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
-    print(f"| {'policy':<24} | success rate | success | fail | " + " | ".join(failures) + " |")
-    print(
-        f"| {args.checkpoint!s:<24} | {100 * summary['success_rate']:>11.1f}% | {summary['success']:>7} | "
-        f"{summary['fail']:>4} | " + " | ".join(f"{o[f]:>{len(f)}}" for f in failures) + " |"
-    )
+    print(table(str(args.checkpoint), summary, failures))
     if found is not None:
         labels, labels_path = found
         split = split_by_avoidability(outcomes, labels.avoidable)

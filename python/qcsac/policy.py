@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from qcsac.extras import require
-from qcsac.run_folder import policy_path
+from qcsac.run_folder import policy_path, warn
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor
@@ -35,6 +35,8 @@ def load_actor(path: str | Path) -> Actor:
 
     p = policy_file(path)
     state = checkpoint.load(p)
+    if state.get("updates") == 0:
+        warn(f"{p}: an untrained actor (its run took no gradient step)")
     if "actor" in state:
         weights = state["actor"]
     elif "learner" in state:

@@ -6,8 +6,13 @@ python -m qcsac.train --resume runs/qcsac-0 --episodes 5000 # ... and extend it
 python -m qcsac.train --method sac --qnfd --sddu ...        # paper Fig. 7b: QNfD + SDDU on SAC
 
 A mistake in the command (an unknown config key, a missing demo file, a device this
-machine lacks, a flag that conflicts with a resumed run) is one line on stderr and exit
-code 2, before anything is written; so is Ctrl-C or SIGTERM, after a checkpoint.
+machine lacks, settings that could never take a gradient step, a folder that cannot be
+written, a flag that conflicts with a resumed run) is one line on stderr and exit
+status 2, before anything is written. Ctrl-C or SIGTERM writes a checkpoint and exits
+with 130, as every command here does.
+
+One torch thread by default (``--threads``): a run's matmuls are small, and a second
+thread gains ~1.2× on a quiet machine but loses 7-8× when another job holds a core.
 """
 
 from __future__ import annotations
@@ -15,18 +20,20 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
-import traceback
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-from qcsac.learn import checkpoint
+from qcsac._cli import INTERRUPTED, Parser, UsageError, json_object, plain, run
 from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
-from qcsac.learn.trainer import Trainer, TrainingDivergedError, TrainingInterruptedError, resume_settings
-from qcsac.run_folder import CHECKPOINT
+from qcsac.run_folder import CHECKPOINT, write_summary
 
+PROG = "python -m qcsac.train"
 SWITCHES = ("qnfd", "sddu", "fer")
-CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": PRECISIONS}
+CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": (*PRECISIONS, "auto")}
+BYTES_PER_TRANSITION = 4 * (2 * 98 + 2 + 2)
+"""Replay memory per transition: float32 s, s′, a, r and done (98-entry observations)."""
 
 
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -36,15 +43,10 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
         return textwrap.wrap(text, width, break_on_hyphens=False)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Every :class:`TrainSettings` field as an option, its help the field's own docstring."""
-    parser = _Parser(
-        prog="python -m qcsac.train",
+    parser = Parser(
+        prog=PROG,
         description=(__doc__ or "").split("\n\n")[0],
         formatter_class=_HelpFormatter,
         epilog=f"With --resume only {', '.join('--' + n.replace('_', '-') for n in RESUMABLE)} may change.",
@@ -57,13 +59,15 @@ def build_parser() -> argparse.ArgumentParser:
         shown = "from --method and --ablation" if f.name in ("qnfd", "sddu") else json.dumps(default)
         if f.name == "demos":
             shown = "the built-in set"
-        help_text = f"{docs[f.name].replace('``', '')} (default: {shown})"
+        help_text = f"{plain(docs[f.name])} (default: {shown})"
+        if f.name == "precision":
+            help_text += "; auto: bf16 where this CPU runs it faster (measured), else fp32"
         # SUPPRESS: only flags actually given reach the settings, so a resume can tell them apart.
         kwargs: dict[str, Any] = {"default": argparse.SUPPRESS, "help": help_text}
         if f.name in SWITCHES:
             kwargs["action"] = argparse.BooleanOptionalAction
         elif f.name == "config":
-            kwargs.update(type=json.loads, metavar="JSON")
+            kwargs.update(type=json_object, metavar="JSON")
         elif f.name in CHOICES:
             kwargs["choices"] = CHOICES[f.name]
         elif f.name == "demos":
@@ -75,45 +79,118 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--force", action="store_true", help="replace a run already in --out (default: refuse)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its last checkpoint")
     parser.add_argument("--json", type=Path, metavar="PATH", help="write the summary here (default: stdout only)")
-    parser.add_argument("--debug", action="store_true", help="show the traceback of an error (default: one line)")
+    parser.add_argument(
+        "--threads", type=int, default=1, help="torch threads (default: 1; see the description for why)"
+    )
+    parser.add_argument(
+        "--force-precision", action="store_true", help="train in bf16 even where this CPU has no bf16 matrix units"
+    )
     return parser
 
 
-def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Trainer:
+def check_memory(settings: TrainSettings) -> None:
+    """A replay buffer larger than this machine's memory is a mistake, not a crash later."""
+    need = settings.buffer_size * BYTES_PER_TRANSITION
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > have:
+        raise UsageError(
+            f"--buffer-size {settings.buffer_size} needs {need / 2**30:.1f} GiB for the replay buffer alone; "
+            f"this machine has {have / 2**30:.1f} GiB"
+        )
+
+
+def check_out(out: Path) -> None:
+    """The run folder can be made and written: not a file, not under one, not read-only."""
+    for parent in (out, *out.parents):
+        if parent.exists() and not parent.is_dir():
+            raise UsageError(f"--out {out}: {parent} is a file, not a folder")
+        if parent.exists():
+            if not os.access(parent, os.W_OK):
+                raise UsageError(f"--out {out}: {parent} cannot be written")
+            return
+
+
+def resolve_precision(given: dict[str, Any], force: bool) -> dict[str, Any] | None:
+    """Applies the precision guard; returns the measured check (recorded in config.json) or None.
+
+    ``auto`` becomes bf16 only where a short matmul check says it is faster; bf16 on a CPU
+    without bf16 matrix units is refused unless ``force``, naming the measured slowdown."""
+    precision = given.get("precision")
+    if precision not in ("auto", "bf16"):
+        return None
+    from qcsac.learn import hardware
+
+    cap = hardware.capability()
+    check = hardware.measure_bf16() | {"units": hardware.has_bf16_units(cap)}
+    if precision == "auto":
+        given["precision"] = "bf16" if check["bf16_speedup"] >= hardware.AUTO_MIN_SPEEDUP else "fp32"
+        check["chose"] = given["precision"]
+    elif not check["units"] and not force:
+        raise UsageError(
+            f"--precision bf16: this CPU ({cap['cpu']}) has no bf16 matrix units (AMX or AVX512-BF16); a bf16 "
+            f"matmul measured {1 / check['bf16_speedup']:.1f}x slower than fp32 here; use --precision fp32, "
+            "or --force-precision to train in bf16 anyway"
+        )
+    return check
+
+
+def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
+    from qcsac.learn import checkpoint
+    from qcsac.learn.trainer import Trainer, resume_settings
+
     if args.resume is not None:
         if args.out is not None or args.force:
-            raise ValueError("--resume continues the run in its own folder; --out and --force do not apply")
+            raise UsageError("--resume continues the run in its own folder; --out and --force do not apply")
         state = checkpoint.load_latest(args.resume / CHECKPOINT)
-        return Trainer(resume_settings(state, given), args.resume, resume=state)
+        settings = resume_settings(state, given)
+        check_memory(settings)
+        return Trainer(settings, args.resume, resume=state, threads=args.threads)
+    precision_check = resolve_precision(given, args.force_precision)
     settings = TrainSettings(**given)
+    check_memory(settings)
     out = args.out or Path("runs") / f"{settings.method}-{settings.ablation}-{settings.seed}"
-    return Trainer(settings, out, force=args.force)
+    check_out(out)
+    return Trainer(settings, out, force=args.force, threads=args.threads, precision_check=precision_check)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
-    args = build_parser().parse_args(argv)
+def _main(argv: list[str] | None = None) -> int:
+    from qcsac.learn.trainer import TrainingDivergedError, TrainingInterruptedError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.threads < 1:
+        parser.error(f"--threads must be at least 1, got {args.threads}")
+    import torch
+
+    torch.set_num_threads(args.threads)
     setting_names = {f.name for f in dataclasses.fields(TrainSettings)}
     given = {k: v for k, v in vars(args).items() if k in setting_names}
     try:
         trainer = _trainer(args, given)
-        print(json.dumps(trainer.settings.to_dict(), sort_keys=True), flush=True)
+    except OSError as err:  # a folder that cannot be made or written
+        raise UsageError(f"{err.strerror or err}: {err.filename or args.out}") from None
+    print(json.dumps(trainer.settings.to_dict(), sort_keys=True), flush=True)
+    try:
         summary = trainer.run(progress=True)
     except TrainingDivergedError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1
-    except (ValueError, FileNotFoundError, TrainingInterruptedError, KeyboardInterrupt) as e:
-        if args.debug:
-            traceback.print_exc()
-        message = str(e) or "interrupted"
-        print(f"{'stopped' if isinstance(e, (TrainingInterruptedError, KeyboardInterrupt)) else 'error'}: {message}",
-              file=sys.stderr)  # fmt: skip
-        return 2
+    except TrainingInterruptedError as e:
+        print(f"{PROG}: stopped: {e}", file=sys.stderr)
+        return INTERRUPTED
     summary["out"] = str(trainer.out)
     print(json.dumps(summary))
     if args.json is not None:
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+        write_summary(args.json, summary)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: one-line errors (exit 2), Ctrl-C 130 (``--debug`` shows the traceback)."""
+    return run(_main, argv, PROG)
 
 
 if __name__ == "__main__":

@@ -55,7 +55,9 @@ class _UpdateRate:
     """Updates/s of one :class:`Learner` on fixed random batches, measurable repeatedly."""
 
     def __init__(self, method: str, width: int, batch: int, device: str, precision: str) -> None:
-        settings = TrainSettings(method=method, hidden=width, batch_size=batch, device=device, precision=precision)
+        settings = TrainSettings(
+            method=method, hidden=width, batch_size=batch, learning_starts=batch, device=device, precision=precision
+        )
         self.learner = Learner(settings, OBS, ACT)
         g = torch.Generator().manual_seed(0)
         self.rl = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))

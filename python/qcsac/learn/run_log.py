@@ -2,8 +2,11 @@
 
 On resume the CSV is rewritten atomically up to the checkpoint's episode and TensorBoard
 drops the events after it (``purge_step``), so a resumed run's logs equal an
-uninterrupted one's. ``config.json`` records what produced the run: versions, the git
-revision with a dirty flag, and digests of the simulator config and the demo set.
+uninterrupted one's. TensorBoard's x-axis is env steps (as SB3's and most RL logs'),
+the episode a scalar beside the others, with the training rate ``train/fps``.
+``config.json`` records what produced the run: versions, the git revision with a dirty
+flag, the CPU and its bf16 capability, and digests of the simulator config and the demo
+set.
 """
 
 from __future__ import annotations
@@ -51,8 +54,9 @@ def versions() -> dict[str, Any]:
 class RunLog:
     """Appends metrics rows to ``metrics.csv`` and scalars to TensorBoard."""
 
-    def __init__(self, out: Path, keep_rows: int | None) -> None:
-        """``keep_rows``: on resume, the checkpoint's episode count (later rows and events are dropped)."""
+    def __init__(self, out: Path, keep_rows: int | None, keep_steps: int | None = None) -> None:
+        """``keep_rows``, ``keep_steps``: on resume, the checkpoint's episode count and env steps
+        (later rows and events are dropped)."""
         self.path = out / METRICS_FILE
         # On resume the rows up to the checkpoint, a torn last one left out (with a warning).
         write_metrics(self.path, read_metrics(self.path)[:keep_rows] if keep_rows is not None else [])
@@ -61,8 +65,8 @@ class RunLog:
         try:
             from torch.utils.tensorboard import SummaryWriter
 
-            # Steps are episode numbers: everything logged after the checkpoint goes.
-            purge = None if keep_rows is None else keep_rows + 1
+            # Steps are env steps: everything logged after the checkpoint's goes.
+            purge = None if keep_steps is None else keep_steps + 1
             self.tb: Any = SummaryWriter(str(out / TENSORBOARD), purge_step=purge)
         except ImportError:  # tensorboard is a dependency; a broken install should not stop training
             self.tb = None
@@ -71,8 +75,9 @@ class RunLog:
         """One training episode."""
         self.writer.writerow(row)
         if self.tb is not None:
-            step = int(row["episode"])
+            step = int(row["env_steps"])
             for key in (
+                "episode",
                 "return",
                 "length",
                 "alpha",
@@ -86,12 +91,19 @@ class RunLog:
                 if isinstance(value, (int, float)):
                     self.tb.add_scalar(f"train/{key}", value, step)
 
-    def evaluation(self, episode: int, summary: dict[str, Any]) -> None:
-        """A periodic held-out evaluation."""
+    def evaluation(self, env_steps: int, summary: dict[str, Any]) -> None:
+        """A periodic held-out evaluation, at the env steps trained."""
         if self.tb is not None:
-            self.tb.add_scalar("eval/success_rate", summary["success_rate"], episode)
+            self.tb.add_scalar("eval/success_rate", summary["success_rate"], env_steps)
+            if "mean_return" in summary:
+                self.tb.add_scalar("eval/mean_return", summary["mean_return"], env_steps)
             for name, count in summary["outcomes"].items():
-                self.tb.add_scalar(f"eval/{name}", count, episode)
+                self.tb.add_scalar(f"eval/{name}", count, env_steps)
+
+    def rate(self, env_steps: int, fps: float) -> None:
+        """The training rate over the last episodes [env steps per second]."""
+        if self.tb is not None:
+            self.tb.add_scalar("train/fps", fps, env_steps)
 
     def flush(self) -> None:
         """Makes everything so far durable (before a checkpoint)."""

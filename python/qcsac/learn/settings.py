@@ -7,6 +7,7 @@ the field's SAC defaults (Haarnoja et al. 2019, CleanRL, Stable-Baselines3).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +18,7 @@ ABLATIONS = ("full", "no-sddu", "no-qnfd", "none")
 """QC-SAC ablations of the paper's Fig. 7c: which of QNfD and SDDU are kept."""
 
 PRECISIONS = ("fp32", "bf16")
+
 """Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
 
 
@@ -114,10 +116,47 @@ class TrainSettings:
             raise ValueError(
                 f"--demos has no effect on {self.method} without --qnfd or --sddu (it uses no demonstrations)"
             )
+        if self.buffer_size < self.batch_size and self.uses_critics:
+            raise ValueError(
+                f"buffer_size {self.buffer_size} cannot hold one batch of batch_size {self.batch_size}: "
+                "no gradient step could ever be taken"
+            )
+        if self.learning_starts < 0:
+            raise ValueError(f"learning_starts must be at least 0, got {self.learning_starts}")
+        if self.uses_critics and self.learning_starts < self.batch_size:
+            raise ValueError(
+                f"learning_starts {self.learning_starts} is less than batch_size {self.batch_size}: the buffer "
+                "must hold one batch before the first gradient step (raise --learning-starts with the batch)"
+            )
+        if self.uses_critics and self.learning_starts > self.buffer_size:
+            raise ValueError(
+                f"learning_starts {self.learning_starts} is beyond what buffer_size {self.buffer_size} can hold: "
+                "no gradient step could ever be taken"
+            )
+        longest = self.longest_episode
+        if self.learning_starts > self.episodes * longest:
+            raise ValueError(
+                f"learning_starts {self.learning_starts} is beyond the run's reach ({self.episodes} episodes of at "
+                f"most {longest} steps): no gradient step could ever be taken"
+            )
+        if self.initial_alpha <= 0.0 or not math.isfinite(self.initial_alpha):
+            raise ValueError(f"initial_alpha must be a positive number, got {self.initial_alpha}")
+        for name in ("eval_every", "checkpoint_every", "status_every"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be at least 0 (0: never), got {getattr(self, name)}")
+        if self.eval_every > 0 and self.eval_episodes < 1:
+            raise ValueError(f"eval_episodes must be at least 1 when eval_every is set, got {self.eval_episodes}")
         if not 0.0 < self.bc_action_clip < 1.0:
             raise ValueError(f"bc_action_clip must be in (0, 1), got {self.bc_action_clip}")
         if self.fer_scale <= 0.0:
             raise ValueError(f"fer_scale must be > 0, got {self.fer_scale}")
+
+    @property
+    def longest_episode(self) -> int:
+        """Steps of the longest possible episode: the timeout over the control step (600 by default)."""
+        timeout = float(self.config.get("termination", {}).get("timeout", 30.0))
+        dt = float(self.config.get("timing", {}).get("control_dt", 0.05))
+        return math.ceil(timeout / dt - 1e-9)
 
     @property
     def uses_qco(self) -> bool:

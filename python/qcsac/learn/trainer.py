@@ -47,6 +47,7 @@ from qcsac.run_folder import (
     append_jsonl,
     record_resume,
     trim_evals,
+    warn,
     write_config,
 )
 from qcsac.sim import BatchSim, Outcome, config_digest
@@ -130,12 +131,20 @@ class Trainer:
     """One run in one directory."""
 
     def __init__(
-        self, settings: TrainSettings, out: Path, resume: dict[str, Any] | None = None, force: bool = False
+        self,
+        settings: TrainSettings,
+        out: Path,
+        resume: dict[str, Any] | None = None,
+        force: bool = False,
+        threads: int | None = None,
+        precision_check: dict[str, Any] | None = None,
     ) -> None:
         """A new run in ``out`` or, with ``resume`` (a loaded checkpoint), the saved one
         continued. Nothing is written before the settings, device, simulator config
-        and demonstrations have been checked."""
+        and demonstrations have been checked. ``threads`` (torch's) and ``precision_check``
+        (train's measured bf16 check) are recorded with the CPU in ``config.json``."""
         self.out = out
+        self.threads = torch.get_num_threads() if threads is None else threads
         if resume is not None:
             if resume["format"] != FORMAT:
                 raise ValueError(f"checkpoint format {resume['format']}, this version reads {FORMAT}")
@@ -172,6 +181,7 @@ class Trainer:
                 {
                     "settings": settings.to_dict(),
                     "versions": versions(),
+                    "hardware": self._hardware(precision_check),
                     "digests": {
                         "sim_config_sha256": config_digest(self.sim.config()),
                         "demo_set_sha256": None if demo_path is None else file_digest(demo_path),
@@ -179,10 +189,20 @@ class Trainer:
                     },
                 },
             )
-        self.log = RunLog(out, keep_rows=self.episodes_done if resume is not None else None)
+        self.log = RunLog(
+            out,
+            keep_rows=self.episodes_done if resume is not None else None,
+            keep_steps=self.env_steps if resume is not None else None,
+        )
+
+    def _hardware(self, precision_check: dict[str, Any] | None = None) -> dict[str, Any]:
+        from qcsac.learn.hardware import capability
+
+        return capability() | {"torch_threads": self.threads, "precision_check": precision_check}
 
     def _record_resume(self) -> None:
-        record_resume(self.out, self.settings.to_dict(), self.episodes_done, {"versions": versions()})
+        provenance = {"versions": versions(), "hardware": self._hardware()}
+        record_resume(self.out, self.settings.to_dict(), self.episodes_done, provenance)
 
     def run(self, progress: bool = True) -> dict[str, Any]:
         """Trains until ``settings.episodes`` episodes are done; returns the final summary.
@@ -191,14 +211,11 @@ class Trainer:
         episodes on stderr. Raises :class:`TrainingInterruptedError` after Ctrl-C or SIGTERM
         (with a checkpoint written)."""
         s = self.settings
-        bar = None
-        if progress and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            bar = tqdm(total=s.episodes, initial=self.episodes_done, unit="ep", dynamic_ncols=True)
+        bar = self._bar() if progress and sys.stderr.isatty() else None
         recent: deque[tuple[float, bool]] = deque(maxlen=100)
         start = time.perf_counter() - self.wall
-        session = (time.perf_counter(), self.env_steps)
+        rate = Rate()
+        learning = self.updates > 0
         try:
             with self._stop_requests():
                 while self.episodes_done < s.episodes:
@@ -213,14 +230,22 @@ class Trainer:
                     finished = self._iteration(start)
                     for row in finished:
                         recent.append((float(row["return"]), row["outcome"] == "success"))
+                    if finished:
+                        fps = rate.add(time.perf_counter(), self.env_steps)
+                        self.log.rate(self.env_steps, fps)
+                    if bar is not None and not learning and self.updates > 0:
+                        # Episodes before learning starts are fast: the bar's ETA starts over.
+                        learning = True
+                        bar.close()
+                        bar = self._bar()
                     if bar is not None and finished:
                         bar.update(self.episodes_done - before)
-                        bar.set_postfix(steps=self.env_steps, **_recent_means(recent))
+                        bar.set_postfix_str(self._postfix(recent, rate), refresh=False)
                     elif progress and bar is None and _crossed(before, self.episodes_done, s.status_every):
-                        print(self._status_line(recent, session), file=sys.stderr, flush=True)
+                        print(self._status_line(recent, rate), file=sys.stderr, flush=True)
                     if _crossed(before, self.episodes_done, s.eval_every):
                         summary = self.evaluate_held_out()
-                        self.log.evaluation(self.episodes_done, summary)
+                        self.log.evaluation(self.env_steps, summary)
                         append_jsonl(self.out / EVALS, {"episode": self.episodes_done, **summary})
                         self.last_eval = (self.episodes_done, float(summary["success_rate"]))
                         if progress:
@@ -234,6 +259,11 @@ class Trainer:
             if bar is not None:
                 bar.close()
             self.log.close()
+        if self.updates == 0:
+            warn(
+                f"{self.out}: no gradient step was taken (learning starts after {s.learning_starts} env steps; "
+                f"the run took {self.env_steps}): {POLICY} holds the untrained actor, marked updates=0"
+            )
         return {
             "episodes": self.episodes_done,
             "env_steps": self.env_steps,
@@ -260,13 +290,22 @@ class Trainer:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
 
-    def _status_line(self, recent: deque[tuple[float, bool]], session: tuple[float, int]) -> str:
-        elapsed = max(time.perf_counter() - session[0], 1e-9)
-        rate = (self.env_steps - session[1]) / elapsed
+    def _bar(self) -> Any:
+        from tqdm import tqdm
+
+        s = self.settings
+        return tqdm(total=s.episodes, initial=self.episodes_done, unit="ep", dynamic_ncols=True, smoothing=0.05)
+
+    def _postfix(self, recent: deque[tuple[float, bool]], rate: Rate) -> str:
+        means = _recent_means(recent)
+        return f"steps {self.env_steps} | {rate.fps:.0f}/s | ret {means['ret']} | succ {means['success']}"
+
+    def _status_line(self, recent: deque[tuple[float, bool]], rate: Rate) -> str:
         means = _recent_means(recent)
         line = (
             f"episode {self.episodes_done}/{self.settings.episodes} | env steps {self.env_steps} | "
-            f"{rate:.0f} steps/s | return {means['ret']} | success {means['success']} (last {len(recent)})"
+            f"{rate.fps:.0f} steps/s (last {rate.window_s:.0f} s) | return {means['ret']} | "
+            f"success {means['success']} (last {len(recent)})"
         )
         if self.last_eval is not None:
             line += f" | held-out success {self.last_eval[1]:.3f} (episode {self.last_eval[0]})"
@@ -372,6 +411,7 @@ class Trainer:
                 "action_size": self.sim.action_size,
                 "settings": self.settings.to_dict(),
                 "episodes": self.episodes_done,
+                "updates": self.updates,
             },
         )
 
@@ -393,6 +433,28 @@ class Trainer:
         torch.set_rng_state(state["torch_rng"])
         self.last_eval = state["last_eval"]
         trim_evals(self.out, self.episodes_done)
+
+
+class Rate:
+    """Env steps per second over the last :data:`WINDOW_S` seconds (at least two episode ends),
+    not since the start: the rate changes once learning starts and as episodes grow."""
+
+    WINDOW_S = 30.0
+
+    def __init__(self) -> None:
+        self.marks: deque[tuple[float, int]] = deque()
+        self.fps = 0.0
+        self.window_s = 0.0
+
+    def add(self, now: float, env_steps: int) -> float:
+        """Notes an episode end at ``now`` with ``env_steps`` done; returns the windowed rate."""
+        self.marks.append((now, env_steps))
+        while len(self.marks) > 2 and now - self.marks[1][0] >= self.WINDOW_S:
+            self.marks.popleft()
+        (t0, s0), (t1, s1) = self.marks[0], self.marks[-1]
+        self.window_s = t1 - t0
+        self.fps = (s1 - s0) / self.window_s if self.window_s > 0 else 0.0
+        return self.fps
 
 
 def _recent_means(recent: deque[tuple[float, bool]]) -> dict[str, str]:

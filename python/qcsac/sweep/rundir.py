@@ -20,21 +20,27 @@ from qcsac.run_folder import (
     EVALS,
     LOG,
     METRICS_FILE,
+    POLICY,
     PREVIOUS_CHECKPOINT,
     read_jsonl,
     read_summary,
 )
 
-Begin = Literal["new", "unfinished", "finished"]
+Begin = Literal["new", "unfinished", "finished", "stranded"]
 
 
 def begin_state(out: Path, target_episodes: int) -> Begin:
-    """How a run must start: ``finished`` (skip), ``unfinished`` (resume) or ``new``."""
+    """How a run must start: ``finished`` (skip), ``unfinished`` (resume), ``new``, or
+    ``stranded``: a trained run (its policy or final summary is there) short of the
+    target whose checkpoints are gone, so it can neither be extended nor, since nothing
+    saved is ever thrown away, trained again from the start."""
     done = read_summary(out)
     if done is not None and int(done.get("episodes", 0)) >= target_episodes:
         return "finished"
     if (out / CHECKPOINT).is_file() or (out / PREVIOUS_CHECKPOINT).is_file():
         return "unfinished"
+    if done is not None or (out / POLICY).is_file():
+        return "stranded"
     return "new"
 
 

@@ -72,6 +72,18 @@ def execute(
     began_as = rundir.begin_state(spec.out, spec.target_episodes)
     if began_as == "finished":
         return RunResult(spec.name, began_as, "finished")
+    if began_as == "stranded":
+        done = run_folder.read_summary(spec.out) or {}
+        return RunResult(
+            spec.name,
+            began_as,
+            "broken",
+            error=[
+                f"{spec.out} holds a trained run ({done.get('episodes', 'an unknown number of')} episodes) without "
+                f"its checkpoint, so it cannot be extended to {spec.target_episodes}; it is left as it is "
+                "(move it away to train that run again)"
+            ],
+        )
     if stop is not None and stop():
         return RunResult(spec.name, None, "pending")
     spec.out.mkdir(parents=True, exist_ok=True)
