@@ -172,20 +172,13 @@ def test_settings_that_cannot_train_are_refused_before_anything_is_written(
     flags: list[str], words: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "run"
-    with pytest.raises(SystemExit) if flags[0] == "--config" else _no_exit() as e:
-        status = train_main([*flags, "--out", str(out)])
-    code = e.value.code if e is not None and hasattr(e, "value") else status
+    try:
+        code: int | str | None = train_main([*flags, "--out", str(out)])
+    except SystemExit as e:  # argparse's own refusals
+        code = e.code
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and words in err, err
     assert not out.exists()
-
-
-class _no_exit:  # noqa: N801 - a stand-in for pytest.raises where nothing is raised
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, *exc: object) -> bool:
-        return False
 
 
 def test_folders_that_cannot_be_written_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -152,7 +152,6 @@ def _main(argv: list[str] | None = None) -> int:
     # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
     summary["episode_outcomes"] = [x.label for x in outcomes]
     summary["episode_returns"] = [round(float(r), 4) for r in returns]
-    o = summary["outcomes"]
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
     print(table(str(args.checkpoint), summary, failures))
     if found is not None:
