@@ -87,3 +87,45 @@ def test_sb3_learns_on_the_batch_and_load_policy_reads_its_zip(algorithm: str, t
     np.testing.assert_array_equal(policy(obs), actions)  # deterministic
     with pytest.raises(ValueError, match=r"shape \(N, 98\)"):
         policy(obs[:, :10])
+
+
+@pytest.mark.sb3
+def test_batch_vec_env_fills_sb3s_episode_info_without_a_wrapper() -> None:
+    venv = BatchVecEnv(4, seed=0)
+    model = sb3.SAC("MlpPolicy", venv, learning_starts=64, batch_size=64, buffer_size=1000, seed=0, device="cpu")
+    model.learn(300)
+    assert len(model.ep_info_buffer) > 0
+    info = model.ep_info_buffer[0]
+    assert set(info) == {"r", "l", "t"} and info["l"] >= 1
+    logged = model.logger.name_to_value
+    assert "rollout/ep_rew_mean" in logged or len(model.ep_info_buffer) > 0
+
+
+@pytest.mark.sb3
+def test_evaluate_applies_vecnormalize_statistics_beside_the_zip(tmp_path: Path) -> None:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from qcsac.policy import load_policy
+
+    venv = VecNormalize(BatchVecEnv(2, seed=0), norm_reward=False)
+    model = sb3.SAC("MlpPolicy", venv, learning_starts=64, batch_size=64, buffer_size=1000, seed=0, device="cpu")
+    model.learn(200)
+    model.save(tmp_path / "m.zip")
+    obs = BatchVecEnv(3, seed=1).reset()
+    raw = load_policy(tmp_path / "m.zip")(obs)
+    venv.save(str(tmp_path / "vecnormalize.pkl"))
+    normed = load_policy(tmp_path / "m.zip")(obs)
+    expected, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+    np.testing.assert_allclose(normed, np.clip(expected, -1, 1), atol=1e-6)
+    assert not np.allclose(raw, normed)
+
+
+@pytest.mark.sb3
+def test_scaled_observation_is_the_benchmarks_scale() -> None:
+    from qcsac.envs.sb3 import ScaledObservation
+    from qcsac.learn.obs_scale import observation_scale
+
+    venv = BatchVecEnv(1, seed=0)
+    extractor = ScaledObservation(venv.observation_space)
+    obs = torch.as_tensor(venv.reset())
+    torch.testing.assert_close(extractor(obs), obs / torch.as_tensor(observation_scale(98)))

@@ -121,18 +121,43 @@ def sb3_algorithm(path: str | Path) -> type[Any]:
     raise ValueError(f"{path}: no algorithm class in {package}.{name}")
 
 
+VEC_NORMALIZE = "vecnormalize.pkl"
+"""Where a model trained under ``VecNormalize`` keeps its statistics: beside the zip (RL Zoo's convention)."""
+
+
+def vec_normalize_stats(path: Path) -> Any:
+    """The ``VecNormalize`` saved beside the model zip, or None. Its observation statistics
+    must be applied to score the model: without them it sees other inputs than it learned on."""
+    stats = path.with_name(VEC_NORMALIZE)
+    if not stats.is_file():
+        return None
+    import pickle
+
+    with stats.open("rb") as f:
+        vec = pickle.load(f)
+    if not hasattr(vec, "obs_rms") or not hasattr(vec, "clip_obs"):
+        raise ValueError(f"{stats}: not a VecNormalize saved with VecNormalize.save")
+    return vec
+
+
 def load_sb3_policy(path: str | Path) -> Policy:
-    """A Stable-Baselines3 model zip as a deterministic batched policy."""
+    """A Stable-Baselines3 model zip as a deterministic batched policy; a ``vecnormalize.pkl``
+    beside it (``VecNormalize.save``) normalises the observations as in training."""
     require("stable_baselines3", "dev", "Loading a Stable-Baselines3 model")
     model = sb3_algorithm(path).load(str(path), device="cpu")
     shape = model.observation_space.shape
     if shape is None or len(shape) != 1:
         raise ValueError(f"{path}: the model observes {shape}, not flat observations")
     size = int(shape[0])
+    vec = vec_normalize_stats(Path(path))
 
     def policy(obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32)
         _check_shape(x, size)
+        if vec is not None and vec.norm_obs:
+            rms = vec.obs_rms
+            x = np.clip((x - rms.mean) / np.sqrt(rms.var + vec.epsilon), -vec.clip_obs, vec.clip_obs)
+            x = x.astype(np.float32)
         actions, _ = model.predict(x, deterministic=True)
         return np.clip(np.asarray(actions, dtype=np.float32).reshape(x.shape[0], -1), -1.0, 1.0)
 

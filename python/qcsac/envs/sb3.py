@@ -14,17 +14,24 @@ Every info also carries ``outcome`` (a ``qcsac.sim.Outcome`` label).
 
 ``seed(s)`` (or ``seed=`` here) seeds the next reset: env i draws its scenarios from
 (s, i), as everywhere in this package (not from s + i, SB3's habit for separate envs).
-Wrap it in ``VecMonitor`` for episode returns and lengths in ``infos[i]["episode"]``.
+An ended env's info also holds ``episode`` (``{"r": return, "l": length, "t": seconds}``,
+``Monitor``'s format), so SB3's logger shows ``ep_rew_mean`` and ``ep_len_mean`` with no
+wrapper. ``ScaledObservation`` is the benchmark's fixed observation scale as SB3's
+features extractor (``policy_kwargs=dict(features_extractor_class=ScaledObservation)``),
+the scaling qcsac's learners use, carried inside the saved model.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch
 from numpy.typing import NDArray
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from qcsac.drawing import Hud, draw_scene
@@ -32,6 +39,23 @@ from qcsac.envs.spaces import action_space, observation_space
 from qcsac.sim import BatchSim, Outcome
 
 _OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
+
+
+class ScaledObservation(BaseFeaturesExtractor):
+    """Observations divided by the benchmark's fixed scale (``qcsac.learn.obs_scale``): rays
+    up to 100 m and angles in radians on one footing, as qcsac's learners see them."""
+
+    def __init__(self, observation_space: gym.spaces.Box) -> None:
+        from qcsac.learn.obs_scale import observation_scale
+
+        size = int(observation_space.shape[0])
+        super().__init__(observation_space, features_dim=size)
+        self.register_buffer("scale", torch.as_tensor(observation_scale(size)))
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """The scaled observations."""
+        scaled: torch.Tensor = observations / self.scale
+        return scaled
 
 
 class BatchVecEnv(VecEnv):
@@ -52,6 +76,8 @@ class BatchVecEnv(VecEnv):
         self.render_mode = render_mode
         self._actions = np.zeros((num_envs, self.sim.action_size), dtype=np.float32)
         self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._returns = np.zeros(num_envs, dtype=np.float64)
+        self._t0 = time.perf_counter()
         super().__init__(num_envs, observation_space(self.sim), action_space())
         if seed is not None:
             self._seeds = [seed] * num_envs
@@ -62,6 +88,7 @@ class BatchVecEnv(VecEnv):
         obs = self.sim.reset(seed=seed)
         self._reset_seeds()
         self._steps[:] = 0
+        self._returns[:] = 0.0
         self._actions[:] = 0.0
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
@@ -79,12 +106,17 @@ class BatchVecEnv(VecEnv):
         """Steps every env; ended envs are reset at once (their last observation in ``terminal_observation``)."""
         obs, reward, terminated, truncated, info = self.sim.step(self._actions)
         done = terminated | truncated
-        self._steps = np.where(done, 0, self._steps + 1)
+        self._steps += 1
+        self._returns += reward
         outcomes = info["outcome"]
         infos: list[dict[str, Any]] = [{"outcome": _OUTCOME_LABELS[o]} for o in outcomes.tolist()]
+        elapsed = round(time.perf_counter() - self._t0, 6)
         for i in np.flatnonzero(done):
             infos[i]["terminal_observation"] = info["final_obs"][i]
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            infos[i]["episode"] = {"r": float(self._returns[i]), "l": int(self._steps[i]), "t": elapsed}
+        self._steps[done] = 0
+        self._returns[done] = 0.0
         return obs, reward, done, infos
 
     def close(self) -> None:
