@@ -45,9 +45,12 @@ class ScaledObservation(BaseFeaturesExtractor):
     """Observations divided by the benchmark's fixed scale (``qcsac.learn.obs_scale``): rays
     up to 100 m and angles in radians on one footing, as qcsac's learners see them."""
 
-    def __init__(self, observation_space: gym.spaces.Box) -> None:
+    scale: torch.Tensor
+
+    def __init__(self, observation_space: gym.Space[Any]) -> None:
         from qcsac.learn.obs_scale import observation_scale
 
+        assert observation_space.shape is not None
         size = int(observation_space.shape[0])
         super().__init__(observation_space, features_dim=size)
         self.register_buffer("scale", torch.as_tensor(observation_scale(size)))

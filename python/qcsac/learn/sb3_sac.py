@@ -61,7 +61,7 @@ def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) ->
         writer = csv.writer(f)
         writer.writerow(["episode", "env_steps", "return", "length", "outcome", "wall_s"])
 
-        class Episodes(BaseCallback):  # type: ignore[misc]
+        class Episodes(BaseCallback):
             """Logs each ended episode and stops at the budget."""
 
             done = 0
