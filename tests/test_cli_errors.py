@@ -1,5 +1,5 @@
 """A user's mistake on the command line is one line on stderr and exit status 2, with nothing
-written to disk; ``--debug`` shows the traceback instead; Ctrl-C is one line and 130."""
+written to disk; ``--debug`` shows the traceback as well; Ctrl-C is one line and 130."""
 
 from __future__ import annotations
 
@@ -88,13 +88,15 @@ def test_interrupt_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
     assert capsys.readouterr().err == "prog: interrupted\n"
 
 
-def test_debug_shows_the_traceback() -> None:
+def test_debug_shows_the_traceback(capsys: pytest.CaptureFixture[str]) -> None:
     def broken(argv: list[str] | None) -> int:
         raise ValueError("bad")
 
     assert _cli.run(broken, ["x"], "prog") == 2
-    with pytest.raises(ValueError, match="bad"):
-        _cli.run(broken, ["--debug"], "prog")
+    assert "Traceback" not in capsys.readouterr().err
+    assert _cli.run(broken, ["--debug"], "prog") == 2
+    err = capsys.readouterr().err
+    assert "Traceback" in err and err.endswith("prog: error: bad\n")
 
 
 def test_module_run_prints_no_traceback(tmp_path: Path) -> None:

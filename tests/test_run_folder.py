@@ -31,6 +31,7 @@ import pytest
 import torch
 
 from qcsac import demos
+from qcsac._cli import plain
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import TrainSettings, field_docs
 from qcsac.learn.trainer import Trainer
@@ -93,7 +94,7 @@ def test_resume_keeps_the_target_and_rejects_conflicting_flags(
 ) -> None:
     out = tmp_path / "run"
     stop_after(monkeypatch, 60)
-    assert train(demo_file, out, "--episodes", "5") == 2
+    assert train(demo_file, out, "--episodes", "5") == 130
     assert "SIGINT: stopped at episode" in capsys.readouterr().err
     monkeypatch.undo()
     stopped = rows(out)
@@ -134,8 +135,10 @@ def test_corrupt_checkpoint_falls_back_stale_files_go_and_tensorboard_is_cut_bac
     assert rows(split) == rows(straight)
     # Episode 3 was logged twice; the purge keeps only the resumed run's events.
     logged = scalars(split / "tb", "train/return")
-    assert [step for step, _ in logged] == [1, 2, 3, 4]
+    # TensorBoard's x-axis is env steps; the episode is a scalar of its own.
+    assert [step for step, _ in logged] == [int(r["env_steps"]) for r in rows(straight)]
     assert logged == scalars(straight / "tb", "train/return")
+    assert [value for _, value in scalars(split / "tb", "train/episode")] == [1, 2, 3, 4]
 
 
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -143,7 +146,7 @@ CHECKPOINT_NAME = "checkpoint.pt"
 
 @pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_writes_a_checkpoint_and_exits_2(sig: signal.Signals, demo_file: Path, tmp_path: Path) -> None:
+def test_a_signal_writes_a_checkpoint_and_exits_130(sig: signal.Signals, demo_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "qcsac.train", "--demos", str(demo_file), "--out", str(out), *TINY,
            "--episodes", "100000", "--checkpoint-every", "1000"]  # fmt: skip
@@ -153,7 +156,7 @@ def test_a_signal_writes_a_checkpoint_and_exits_2(sig: signal.Signals, demo_file
         time.sleep(0.2)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 2, err
+    assert proc.returncode == 130, err
     assert f"{sig.name}: stopped at episode" in err and "Traceback" not in err
     saved = checkpoint.load(out / CHECKPOINT_NAME)
     assert saved["counters"]["episodes"] == len(rows(out)) >= 2
@@ -190,12 +193,12 @@ def test_help_documents_every_setting_with_its_default(capsys: pytest.CaptureFix
     text = " ".join(capsys.readouterr().out.split())
     defaults = TrainSettings()
     for name, doc in field_docs().items():
-        doc = doc.replace("``", "")
+        doc = plain(doc)
         assert f"--{name.replace('_', '-')}" in text
         assert doc in text, name
         if name not in ("qnfd", "sddu", "demos"):
             assert f"{doc} (default: {json.dumps(getattr(defaults, name))})" in text, name
-    assert "SPEC" not in text
+    assert "SPEC" not in text and ":data:" not in text
 
 
 def corrupt_demos(tmp_path: Path) -> Path:
@@ -227,3 +230,38 @@ def test_mistakes_are_one_line_exit_2_and_write_nothing(
     assert not out.exists()
     assert train_main([*flags, "--out", str(out), *TINY, "--debug"]) == 2
     assert "Traceback" in capsys.readouterr().err
+
+
+def test_a_torn_last_line_is_dropped_with_one_warning(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from qcsac import run_folder
+
+    evals = tmp_path / run_folder.EVALS
+    evals.write_text('{"episode": 1, "success_rate": 0.5}\n{"episode": 2, "succ')
+    assert [r["episode"] for r in run_folder.read_jsonl(evals)] == [1]
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and str(evals) in err and "torn" in err
+    metrics = tmp_path / run_folder.METRICS_FILE
+    run_folder.write_metrics(metrics, [dict.fromkeys(run_folder.METRICS, 1)])
+    metrics.write_text(metrics.read_text() + "2,40,3")
+    assert len(run_folder.read_metrics(metrics)) == 1
+    assert str(metrics) in capsys.readouterr().err
+    # A bad line elsewhere is an error naming the file and line.
+    evals.write_text('{"episode": 1}\nnot json\n{"episode": 3}\n')
+    with pytest.raises(ValueError, match="line 2"):
+        run_folder.read_jsonl(evals)
+
+
+def test_resume_drops_a_torn_eval_line_and_rewrites_atomically(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert train(demo_file, out, "--episodes", "2", "--eval-every", "1", "--eval-episodes", "2") == 0
+    evals = out / "eval.jsonl"
+    good = evals.read_text()
+    evals.write_text(good + '{"episode": 3, "success_ra')
+    capsys.readouterr()
+    assert train_main(["--resume", str(out), "--episodes", "3"]) == 0
+    assert "torn" in capsys.readouterr().err
+    rows_ = [json.loads(line) for line in evals.read_text().splitlines()]
+    assert [r["episode"] for r in rows_] == [1, 2, 3]
+    assert not list(out.glob(".*.tmp"))

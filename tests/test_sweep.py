@@ -277,7 +277,7 @@ def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp
             except subprocess.TimeoutExpired:
                 sweep_process.kill()
     (stopped,) = json.loads((tmp_path / "stopped.json").read_text())["runs"]
-    assert (stopped["state"], stopped["exit_code"]) == ("interrupted", 2)
+    assert (stopped["state"], stopped["exit_code"]) == ("interrupted", 130)
     assert rundir.begin_state(spec.out, spec.target_episodes) == "unfinished"
     done = len(run_metrics(spec.out))
     assert done >= 1, "train checkpointed where it stopped (checkpoint_every is never reached)"
@@ -320,3 +320,23 @@ def test_ray_backend_gives_the_local_backends_results(
         assert (root / name / "eval.jsonl").read_text() == (local_root / name / "eval.jsonl").read_text()
         assert (root / name / "policy.pt").read_bytes() == (local_root / name / "policy.pt").read_bytes()
         assert run["held_out"] == by_name(local_summary)[name]["held_out"]
+
+
+def test_a_finished_run_without_its_checkpoints_is_never_retrained(tmp_path: Path) -> None:
+    # A finished run whose checkpoints were deleted (they are large) and whose target is
+    # raised cannot be extended; the sweep leaves it as it is and says why, never --force.
+    root = tmp_path / "sweep"
+    status, _ = sweep(root, "--methods", "sac")
+    assert status == 0
+    (out,) = [p for p in root.iterdir() if p.is_dir()]
+    for name in (run_folder.CHECKPOINT, run_folder.PREVIOUS_CHECKPOINT):
+        (out / name).unlink()
+    kept = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert rundir.begin_state(out, 3) == "stranded"
+    status, summary = sweep(root, "--methods", "sac", tiny=[*TINY, "episodes=3"])
+    (run,) = summary["runs"]
+    assert status == 1 and run["state"] == "broken" and run["began_as"] == "stranded"
+    assert "without its checkpoint" in " ".join(run["error"])
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != run_folder.LOG} == {
+        k: v for k, v in kept.items() if k != run_folder.LOG
+    }

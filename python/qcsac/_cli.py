@@ -4,7 +4,7 @@
 argument, an unknown or invalid setting, a missing or corrupt file, a missing optional
 package — into ``prog: error: <one line>`` on stderr and exit status 2, and Ctrl-C into
 ``prog: interrupted`` and 130. ``--debug`` (anywhere on the line) shows the traceback
-instead. ``Parser`` is an ``argparse.ArgumentParser`` whose own errors are one line too.
+as well, with the same exit status. ``Parser`` is an ``argparse.ArgumentParser`` whose own errors are one line too.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import argparse
 import json
 import re
 import sys
+import traceback
 from collections.abc import Callable
 from typing import Any, NoReturn
 
@@ -62,14 +63,16 @@ def json_object(text: str) -> dict[str, Any]:
 def run(main: Callable[[list[str] | None], int], argv: list[str] | None, prog: str) -> int:
     """``main(argv)``'s status, with user mistakes and Ctrl-C reported in one line."""
     args = sys.argv[1:] if argv is None else argv
-    if DEBUG_FLAG in args:
-        return main(argv)
     try:
         return main(argv)
     except KeyboardInterrupt:
+        if DEBUG_FLAG in args:
+            traceback.print_exc()
         print(f"{prog}: interrupted", file=sys.stderr)
         return INTERRUPTED
     except (UsageError, MissingExtraError, FileNotFoundError, FileExistsError, ValueError, TypeError) as err:
+        if DEBUG_FLAG in args:
+            traceback.print_exc()
         print(f"{prog}: error: {_one_line(err)}", file=sys.stderr)
         return USAGE_ERROR
 

@@ -70,9 +70,11 @@ class TrainSettings:
     bc_lambda: float = 0.1
     """BC-SAC's weight λ on −log π(a_E|s_E) (the paper gives none; 0.1 keeps the term
     comparable to the Q term early in training, see docs/learners.md)."""
-    bc_action_clip: float = 1.0 - 1e-6
-    """BC-SAC: demonstration actions are clipped to ±this before log π(a_E|s_E) (the
-    tanh-squashed π has no density at ±1, where a tenth of the demonstrations' steering sits)."""
+    bc_action_clip: float = 0.997
+    """BC-SAC: demonstration actions are clipped to ±this before log π(a_E|s_E): the
+    tanh-squashed π has no density at ±1, where 15% of the built-in set's steering sits,
+    and a clip at 1 − 1e-6 makes those few rows dominate the loss (chosen by a sweep on a
+    held-out seed, results/v2-bcsac-clip)."""
     fer_scale: float = 0.5
     """FER: the half-normal's σ as a share of the buffer's current size (smaller focuses
     harder on recent data)."""
