@@ -330,7 +330,7 @@ def test_a_finished_run_without_its_checkpoints_is_never_retrained(tmp_path: Pat
     assert status == 0
     (out,) = [p for p in root.iterdir() if p.is_dir()]
     for name in (run_folder.CHECKPOINT, run_folder.PREVIOUS_CHECKPOINT):
-        (out / name).unlink()
+        (out / name).unlink(missing_ok=True)
     kept = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     assert rundir.begin_state(out, 3) == "stranded"
     status, summary = sweep(root, "--methods", "sac", tiny=[*TINY, "episodes=3"])

@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
         if f.name == "precision":
             help_text += "; auto: bf16 where this CPU runs it faster (measured), else fp32"
         # SUPPRESS: only flags actually given reach the settings, so a resume can tell them apart.
-        kwargs: dict[str, Any] = {"default": argparse.SUPPRESS, "help": help_text}
+        kwargs: dict[str, Any] = {"default": argparse.SUPPRESS, "help": help_text.replace("%", "%%")}
         if f.name in SWITCHES:
             kwargs["action"] = argparse.BooleanOptionalAction
         elif f.name == "config":
