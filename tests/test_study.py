@@ -207,3 +207,61 @@ def test_study_mistakes_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert study_main([str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "is not a folder" in err[0] and "holds no run folders" in err[1]
+
+
+def study_run(root: Path, method: str, seed: int, success: int, **settings: object) -> Path:
+    """A finished run folder of a configuration with training rows and a test score of ``success``/50."""
+    run = root / f"{method}-{settings.get('ablation', '')}-{settings.get('sddu', '')}-s{seed}"
+    run.mkdir(parents=True)
+    full = {"method": method, "seed": seed, "episodes": 100, "hidden": 128, **settings}
+    (run / "config.json").write_text(json.dumps({"settings": full}))
+    with (run / "metrics.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["episode", "env_steps", "return", "demo_episodes", "wall_s"])
+        for ep in range(1, 101):
+            w.writerow([ep, 10 * ep, -40 + ep * (seed + 1) / 10, 200 + ep // 10, 36.0 * ep])
+    (run / "eval.jsonl").write_text(
+        "".join(json.dumps({"episode": ep, "success_rate": ep / 1000}) + "\n" for ep in (50, 100))
+    )
+    failures = {o: {"avoidable": 1, "not_found": 2} for o in ("collision", "offroad", "spin", "stalled", "timeout")}
+    oracle = {"avoidable": 40, "success_on_avoidable": success, "success_among_avoidable": success / 40,
+              "failures": failures}  # fmt: skip
+    score = {"episodes": 50, "success": success, "success_rate": success / 50, "run_episodes": 100,
+             "policy_sha256": None, "oracle": oracle}  # fmt: skip
+    (run / score_file_name(0, 50)).write_text(json.dumps(score))
+    return run
+
+
+def test_the_report_is_table_one_and_fig_7_the_same_every_time(tmp_path: Path) -> None:
+    root = tmp_path / "runs"
+    for seed, success in enumerate((10, 20, 30, 40, 45)):
+        study_run(root, "qcsac", seed, success, ablation="full")
+        study_run(root, "sac", seed, success // 5)
+    for seed in range(3):
+        study_run(root, "qcsac", seed, 5, ablation="no-sddu")
+        study_run(root, "bc", seed, 0, sddu=True)
+    first, second = tmp_path / "r1", tmp_path / "r2"
+    assert study_main([str(root), "--episodes", "50", "--report", str(first)]) == 0
+    assert study_main([str(root), "--episodes", "50", "--report", str(second)]) == 0
+    names = sorted(p.name for p in first.iterdir())
+    assert names == ["fig7a.png", "fig7b.png", "fig7c.png", "report.json", "table1.md"]
+    for name in names:
+        assert (first / name).read_bytes() == (second / name).read_bytes(), name
+    table = (first / "table1.md").read_text().splitlines()
+    qcsac = next(line for line in table if line.startswith("| QC-SAC |"))
+    assert "| 81.8% |" in qcsac and "| 20.0% 40.0% 60.0% 80.0% 90.0% |" in qcsac and "| 58.0% |" in qcsac
+    assert "1.0 / 2.0" in qcsac and "[" in qcsac, "IQM with its interval over five runs"
+    assert next(line for line in table if line.startswith("| QC-SAC w/o SDDU |")).count("[") == 0, "three runs"
+    assert any(line.startswith("| BC + SDDU |") for line in table)
+    report = json.loads((first / "report.json").read_text())
+    rows = {c["name"]: c for c in report["configurations"]}
+    assert rows["QC-SAC"]["iqm"]["runs"] == 5 and rows["SAC"]["paper"] == 0.19
+    assert list(rows) == ["QC-SAC", "SAC", "BC + SDDU", "QC-SAC w/o SDDU"]
+    assert (first / "fig7a.png").stat().st_size > 30_000
+
+
+def test_the_report_refuses_runs_of_different_studies(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    study_run(tmp_path, "qcsac", 0, 10, ablation="full")
+    study_run(tmp_path, "sac", 0, 10, hidden=256)
+    assert study_main([str(tmp_path), "--episodes", "50", "--report", str(tmp_path / "r")]) == 2
+    assert "differs from the study's other runs in hidden" in capsys.readouterr().err

@@ -142,6 +142,13 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plot", type=Path, default=None, help="write the curves figure here (.png, .pdf, .svg)")
     parser.add_argument("--title", default=None, help="the figure's title")
     parser.add_argument("--json", type=Path, default=None, help="write the groups' numbers here")
+    parser.add_argument(
+        "--report",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write the paper's Table I (table1.md) and Fig. 7a-c (fig7*.png) from these runs into DIR",
+    )
     args = parser.parse_args(argv)
     episodes = args.evaluate if args.evaluate is not None else args.episodes
     if episodes < 1:
@@ -168,6 +175,11 @@ def _main(argv: list[str] | None = None) -> int:
 
         plot_curves(groups, args.plot, args.title)
         print(f"figure: {args.plot}")
+    if args.report is not None:
+        from qcsac.study.report import write_report
+
+        for path in write_report(runs, args.report):
+            print(f"report: {path}")
     if args.json is not None:
         report = {
             "root": str(args.root),

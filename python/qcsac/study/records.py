@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +29,15 @@ class CurvePoint:
 
 
 @dataclass(frozen=True)
+class TrainingEpisode:
+    """One training episode's row of metrics.csv, as a study plots it."""
+
+    episode: int
+    episode_return: float
+    demo_episodes: int
+
+
+@dataclass(frozen=True)
 class RunRecord:
     """A run folder: settings from config.json, curve from eval.jsonl, cost from
     metrics.csv, test score from test-eval.json (None until evaluated)."""
@@ -40,6 +49,8 @@ class RunRecord:
     env_steps: int
     wall_s: float
     test: dict[str, Any] | None
+    training: list[TrainingEpisode] = field(default_factory=list)
+    """Every training episode (return and SDDU's demonstration-set size), in order."""
 
     @property
     def name(self) -> str:
@@ -55,16 +66,19 @@ class RunRecord:
         return self.episodes >= int(self.settings["episodes"])
 
 
-def _metrics(path: Path) -> dict[int, tuple[int, float]]:
-    """Episode → (env steps, training wall seconds) from metrics.csv. A run still
-    training may have a last row half written: it is left out."""
+def _metrics(path: Path) -> tuple[dict[int, tuple[int, float]], list[TrainingEpisode]]:
+    """Episode → (env steps, training wall seconds), and the training episodes, from
+    metrics.csv. A run still training may have a last row half written: it is left out."""
     cost = {}
+    training = []
     for r in read_metrics(path, quiet=True):
         try:
-            cost[int(r["episode"])] = (int(r["env_steps"]), float(r["wall_s"]))
+            episode = int(r["episode"])
+            cost[episode] = (int(r["env_steps"]), float(r["wall_s"]))
+            training.append(TrainingEpisode(episode, float(r["return"]), int(r["demo_episodes"])))
         except (KeyError, TypeError, ValueError):
             continue
-    return cost
+    return cost, training
 
 
 def policy_digest(path: Path) -> str | None:
@@ -80,7 +94,7 @@ def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRec
     settings = config.get("settings") if isinstance(config, dict) else None
     if not isinstance(settings, dict) or not {"seed", "episodes"} <= set(settings):
         raise ValueError(f"{path / CONFIG}: not a qcsac.train run (no settings with seed and episodes)")
-    cost = _metrics(path / METRICS_FILE)
+    cost, training = _metrics(path / METRICS_FILE)
     curve = []
     for row in read_jsonl(path / EVALS, quiet=True):
         try:
@@ -97,7 +111,7 @@ def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRec
     test = read_json(test_path) if test_path.exists() else None
     if test is not None and (test.get("run_episodes") != last or test.get("policy_sha256") != policy_digest(path)):
         test = None  # scored before the run trained on, or before it was trained again
-    return RunRecord(path, settings, curve, last, steps, wall, test)
+    return RunRecord(path, settings, curve, last, steps, wall, test, training)
 
 
 def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = 500) -> list[RunRecord]:

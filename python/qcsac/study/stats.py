@@ -32,6 +32,30 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
     return lo, hi
 
 
+def interval_estimates(
+    scores: dict[str, np.ndarray], func: Any, reps: int = 2000, seed: int = 0
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """rliable's point and stratified-bootstrap 95% interval estimates of ``func`` over runs
+    (``scores[name]``: (runs, tasks)), the same every time for the same ``seed``.
+
+    rliable's ``StratifiedBootstrap`` draws its resamples from numpy's global generator
+    and ignores the ``random_state`` it is given (rliable 1.x, ``update_indices``), so the
+    global generator is seeded here for the call and restored after it."""
+    library = require("rliable.library", "study", "the interval over runs")
+    saved = np.random.get_state()  # noqa: NPY002 - rliable reads the legacy global generator
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        with warnings.catch_warnings():
+            # rliable hands arch a RandomState, which arch has deprecated.
+            warnings.filterwarnings("ignore", category=FutureWarning, module="arch")
+            point, interval = library.get_interval_estimates(
+                scores, func, reps=reps, random_state=np.random.RandomState(seed)
+            )
+    finally:
+        np.random.set_state(saved)  # noqa: NPY002
+    return point, interval
+
+
 def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
     """The interquartile mean of per-run scores with rliable's percentile-bootstrap 95%
     interval over runs (Agarwal et al. 2021, "Deep RL at the edge of the statistical
@@ -39,18 +63,9 @@ def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[s
     leaves out. Seeded, so a study reports the same interval every time."""
     if len(scores) < 4:
         raise ValueError(f"an interval over runs needs at least 4 runs, got {len(scores)}")
-    library = require("rliable.library", "study", "the interval over runs")
     rl_metrics = require("rliable.metrics", "study", "the interval over runs")
     table = {"runs": np.asarray(scores, dtype=np.float64).reshape(-1, 1)}
-    with warnings.catch_warnings():
-        # rliable hands arch a RandomState, which arch has deprecated; the draws are the same.
-        warnings.filterwarnings("ignore", category=FutureWarning, module="arch")
-        point, ci = library.get_interval_estimates(
-            table,
-            lambda x: np.array([rl_metrics.aggregate_iqm(x)]),
-            reps=reps,
-            random_state=np.random.RandomState(seed),
-        )
+    point, ci = interval_estimates(table, lambda x: np.array([rl_metrics.aggregate_iqm(x)]), reps, seed)
     return {
         "iqm": float(point["runs"][0]),
         "ci95": [float(ci["runs"][0, 0]), float(ci["runs"][1, 0])],

@@ -1,0 +1,310 @@
+"""``qcsac.study ROOT --report DIR``: the paper's Table I and Fig. 7a–c from a folder of runs.
+
+Runs are named by configuration (the paper's: QC-SAC and its ablations, SAC, BC-SAC and
+BC with and without QNfD and SDDU) and must agree in every other setting but the seed.
+The report is deterministic: the same folders give the same bytes (seeded bootstrap,
+no timestamps in the PNGs).
+
+- ``table1.md``: per configuration, the paper's figure beside ours: test success per
+  seed, its mean, the IQM with rliable's stratified-bootstrap 95% interval over runs
+  (four runs or more), success among the oracle's avoidable scenarios, each failure
+  outcome split avoidable / not found (mean per run), episodes, env steps, hours.
+- ``fig7a.png`` (the four methods), ``fig7b.png`` (the baselines with QNfD and SDDU),
+  ``fig7c.png`` (QC-SAC's ablations), each with four panels: training return against
+  episode (a moving mean, then mean ± std over seeds, as the paper; seeds faint),
+  held-out success against episode, rliable's interval estimates of the final test
+  scores, and SDDU's demonstration-set size.
+- ``report.json``: every number in the table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from qcsac._io import write_atomic, write_json
+from qcsac.extras import require
+from qcsac.study.records import RunRecord
+from qcsac.study.stats import interval_estimates, iqm_interval
+
+SMOOTHING = 50
+"""Episodes in the moving mean of a run's training return before the mean over seeds."""
+FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "7a": ("Fig. 7a: the four methods", ("QC-SAC", "BC-SAC", "SAC", "BC")),
+    "7b": (
+        "Fig. 7b: QNfD and SDDU on the baselines",
+        ("SAC", "SAC + QNfD + SDDU", "BC-SAC", "BC-SAC + QNfD + SDDU", "BC", "BC + SDDU"),
+    ),
+    "7c": (
+        "Fig. 7c: QC-SAC's ablations",
+        ("QC-SAC", "QC-SAC w/o SDDU", "QC-SAC w/o QNfD", "QC-SAC w/o QNfD, SDDU"),
+    ),
+}
+PAPER_SUCCESS = {"QC-SAC": 0.818, "BC-SAC": 0.346, "SAC": 0.190, "BC": 0.0}
+"""The paper's Table I (500 test episodes, one run each as far as the paper says)."""
+ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in names))
+FAILURES = ("collision", "offroad", "spin", "stalled", "timeout")
+CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
+NOT_COMPARED = frozenset({"episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every"})
+
+
+def configuration(settings: dict[str, Any]) -> str:
+    """The paper's name of a run's learner configuration."""
+    method, ablation = settings["method"], settings.get("ablation", "full")
+    if method == "qcsac":
+        return {
+            "full": "QC-SAC",
+            "no-sddu": "QC-SAC w/o SDDU",
+            "no-qnfd": "QC-SAC w/o QNfD",
+            "none": "QC-SAC w/o QNfD, SDDU",
+        }[ablation]
+    base = {"sac": "SAC", "bcsac": "BC-SAC", "bc": "BC"}[method]
+    extras = [name for name in ("qnfd", "sddu") if settings.get(name)]
+    return base + "".join(f" + {name.upper().replace('QNFD', 'QNfD')}" for name in extras)
+
+
+def by_configuration(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
+    """Runs by configuration in the paper's order, seeds ascending; a run that differs
+    from the others in anything but configuration, seed and reporting is a ValueError."""
+    groups: dict[str, list[RunRecord]] = {}
+    for r in runs:
+        groups.setdefault(configuration(r.settings), []).append(r)
+    _check_one_study(runs)
+    ordered = {name: sorted(groups[name], key=lambda r: r.seed) for name in ORDER if name in groups}
+    return ordered | {name: groups[name] for name in groups if name not in ordered}
+
+
+def _check_one_study(runs: list[RunRecord]) -> None:
+    """Every run agrees with the first in each setting but configuration, seed and
+    reporting; BC-SAC's own settings (``bc_*``) are compared among BC-SAC runs only."""
+    first = runs[0]
+    first_bcsac = next((r for r in runs if r.settings["method"] == "bcsac"), None)
+    for r in runs:
+        keys = (set(r.settings) | set(first.settings)) - CONFIG_KEYS - NOT_COMPARED
+        differ = [k for k in keys if not k.startswith("bc_") and r.settings.get(k) != first.settings.get(k)]
+        if r.settings["method"] == "bcsac" and first_bcsac is not None:
+            differ += [k for k in keys if k.startswith("bc_") and r.settings.get(k) != first_bcsac.settings.get(k)]
+        if differ:
+            raise ValueError(f"{r.name} differs from the study's other runs in {', '.join(sorted(differ))}")
+
+
+@dataclass
+class Row:
+    """One configuration's line of Table I."""
+
+    name: str
+    seeds: list[int]
+    per_seed: list[float | None]
+    mean: float | None
+    iqm: dict[str, Any] | None
+    among_avoidable: float | None
+    failures: dict[str, list[float]]
+    """Outcome → [avoidable, not found], mean per scored run."""
+    episodes: float
+    env_steps: float
+    hours: float
+    paper: float | None
+
+
+def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
+    """Table I's numbers."""
+    rows = []
+    for name, runs in groups.items():
+        scored = [r.test for r in runs if r.test is not None]
+        rates = [float(t["success_rate"]) for t in scored]
+        failures = {
+            f: [
+                float(np.mean([t["oracle"]["failures"][f]["avoidable"] for t in scored])),
+                float(np.mean([t["oracle"]["failures"][f]["not_found"] for t in scored])),
+            ]
+            for f in FAILURES
+            if scored and all("oracle" in t for t in scored)
+        }
+        among = (
+            float(np.mean([t["oracle"]["success_among_avoidable"] for t in scored]))
+            if scored and all("oracle" in t for t in scored)
+            else None
+        )
+        iqm = iqm_interval(rates) if len(rates) >= 4 and len(rates) == len(runs) else None
+        rows.append(
+            Row(
+                name=name,
+                seeds=[r.seed for r in runs],
+                per_seed=[float(r.test["success_rate"]) if r.test else None for r in runs],
+                mean=float(np.mean(rates)) if rates and len(rates) == len(runs) else None,
+                iqm=iqm,
+                among_avoidable=among if len(scored) == len(runs) else None,
+                failures=failures if len(scored) == len(runs) else {},
+                episodes=float(np.mean([r.episodes for r in runs])),
+                env_steps=float(np.mean([r.env_steps for r in runs])),
+                hours=float(np.mean([r.wall_s for r in runs])) / 3600,
+                paper=PAPER_SUCCESS.get(name),
+            )
+        )
+    return rows
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f}%"
+
+
+def markdown(rows: list[Row]) -> str:
+    """Table I as Markdown."""
+    head = [
+        "configuration",
+        "paper",
+        "seeds",
+        "test success per seed",
+        "mean",
+        "IQM [95% CI over runs]",
+        "among avoidable",
+        *(f"{f} (avoid. / not found)" for f in FAILURES),
+        "episodes",
+        "env steps",
+        "train h",
+    ]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        iqm = "–" if r.iqm is None else f"{100 * r.iqm['iqm']:.1f}% [{100 * r.iqm['ci95'][0]:.1f}, "
+        iqm += "" if r.iqm is None else f"{100 * r.iqm['ci95'][1]:.1f}]"
+        cells = [
+            r.name,
+            _pct(r.paper),
+            " ".join(map(str, r.seeds)),
+            " ".join(_pct(x) for x in r.per_seed),
+            _pct(r.mean),
+            iqm,
+            _pct(r.among_avoidable),
+            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in FAILURES),
+            f"{r.episodes:,.0f}",
+            f"{r.env_steps:,.0f}",
+            f"{r.hours:.2f}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
+    if len(x) == 0:
+        return x
+    kernel = np.ones(min(window, len(x))) / min(window, len(x))
+    full = np.convolve(x, kernel, mode="full")[: len(x)]
+    counts = np.minimum(np.arange(1, len(x) + 1), len(kernel))
+    smoothed: np.ndarray = full * len(kernel) / counts
+    return smoothed
+
+
+def _band(ax: Any, xs: list[np.ndarray], ys: list[np.ndarray], colour: str, label: str) -> None:
+    """Each seed faint, then mean ± std over the seeds up to the shortest one."""
+    for x, y in zip(xs, ys):
+        ax.plot(x, y, color=colour, alpha=0.25, linewidth=0.8)
+    n = min(len(y) for y in ys)
+    if n == 0:
+        return
+    stack = np.stack([y[:n] for y in ys])
+    mean, std = stack.mean(axis=0), stack.std(axis=0)
+    x = xs[0][:n]
+    ax.plot(x, mean, color=colour, linewidth=2.2, label=f"{label} ({len(ys)} seed{'s' if len(ys) > 1 else ''})")
+    ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.18, linewidth=0)
+
+
+def figure(key: str, groups: dict[str, list[RunRecord]], out: Path) -> bool:
+    """One of Fig. 7a–c as a PNG; False when none of its configurations has runs."""
+    title, names = FIGURES[key]
+    present = {name: groups[name] for name in names if name in groups}
+    if not present:
+        return False
+    matplotlib = require("matplotlib", "study", "the report's figures")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    with plt.rc_context({"font.size": 13, "axes.titlesize": 14, "legend.fontsize": 11}):
+        fig, axes = plt.subplots(2, 2, figsize=(15, 10), constrained_layout=True)
+        (ret, held), (final, demos) = axes
+        for i, (name, runs) in enumerate(present.items()):
+            colour = colours[i % len(colours)]
+            xs = [np.array([e.episode for e in r.training]) for r in runs]
+            ys = [_moving_mean(np.array([e.episode_return for e in r.training]), SMOOTHING) for r in runs]
+            _band(ret, xs, ys, colour, name)
+            curves = [r for r in runs if r.curve]
+            if curves:
+                _band(
+                    held,
+                    [np.array([p.episode for p in r.curve]) for r in curves],
+                    [100 * np.array([p.success_rate for p in r.curve]) for r in curves],
+                    colour,
+                    name,
+                )
+            sizes = [np.array([e.demo_episodes for e in r.training], dtype=float) for r in runs]
+            if any(s.size and s.max() > 0 for s in sizes):
+                _band(demos, xs, sizes, colour, name)
+        ret.set(
+            xlabel="training episode",
+            ylabel="episode return",
+            title=f"training return ({SMOOTHING}-episode moving mean; mean ± std over seeds)",
+        )
+        held.set(xlabel="training episode", ylabel="held-out success [%]", title="held-out success (mean ± std)")
+        demos.set(xlabel="training episode", ylabel="demonstration episodes", title="SDDU's demonstration set")
+        _interval_panel(final, present, colours)
+        for ax in (ret, held, demos):
+            ax.grid(alpha=0.3)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(loc="best")
+        fig.suptitle(title, fontsize=16)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out, dpi=100, metadata={"Software": None})
+        plt.close(fig)
+    return True
+
+
+def _interval_panel(ax: Any, present: dict[str, list[RunRecord]], colours: list[str]) -> None:
+    """rliable's interval estimates of the final test success: IQM and mean, 95% bootstrap CIs."""
+    rl_metrics = require("rliable.metrics", "study", "the interval estimates")
+    scored = {
+        name: np.array([[r.test["success_rate"]] for r in runs if r.test is not None], dtype=float)
+        for name, runs in present.items()
+    }
+    scored = {k: v for k, v in scored.items() if len(v) >= 2}
+    ax.set(title="final test success: IQM and mean, 95% bootstrap CI over runs", xlabel="test success [%]")
+    if not scored:
+        ax.text(0.5, 0.5, "no scored runs yet", ha="center", va="center", transform=ax.transAxes)
+        return
+    point, interval = interval_estimates(
+        scored, lambda x: np.array([rl_metrics.aggregate_iqm(x), rl_metrics.aggregate_mean(x)])
+    )
+    names = list(scored)
+    for i, name in enumerate(names):
+        colour = colours[list(present).index(name) % len(colours)]
+        for j, (offset, marker) in enumerate(((0.12, "o"), (-0.12, "s"))):
+            lo, hi = 100 * interval[name][:, j]
+            ax.plot([lo, hi], [i + offset] * 2, color=colour, linewidth=6, alpha=0.45, solid_capstyle="butt")
+            ax.plot(100 * point[name][j], i + offset, marker, color=colour, markersize=8)
+    ax.set_yticks(range(len(names)), [f"{n}\n({len(scored[n])} runs)" for n in names])
+    ax.set_ylim(len(names) - 0.5, -0.5)
+    ax.plot([], [], "ko", label="IQM")
+    ax.plot([], [], "ks", label="mean")
+    ax.legend(loc="lower right")
+    ax.grid(alpha=0.3, axis="x")
+    ax.set_xlim(0, 100)
+
+
+def write_report(runs: list[RunRecord], out: Path) -> list[Path]:
+    """Writes table1.md, the figures that have runs, and report.json into ``out``."""
+    groups = by_configuration(runs)
+    rows = table_rows(groups)
+    written = [write_atomic(out / "table1.md", markdown(rows))]
+    for key in FIGURES:
+        path = out / f"fig{key}.png"
+        if figure(key, groups, path):
+            written.append(path)
+    summary = {
+        "configurations": [row.__dict__ for row in rows],
+        "smoothing_episodes": SMOOTHING,
+        "runs": {name: [r.name for r in group] for name, group in groups.items()},
+    }
+    written.append(write_json(out / "report.json", summary))
+    return written
