@@ -6,10 +6,20 @@ from typing import Any, Final, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACTION_SIZE", "BENCHMARK_VERSION", "BatchSim", "BatchSnapshot", "outcome_names"]
+__all__ = [
+    "ACTION_SIZE",
+    "BENCHMARK_VERSION",
+    "OBSERVATION_FIELDS",
+    "REWARD_TERMS",
+    "BatchSim",
+    "BatchSnapshot",
+    "outcome_names",
+]
 
 ACTION_SIZE: Final[int]
 BENCHMARK_VERSION: Final[str]
+OBSERVATION_FIELDS: Final[list[str]]
+REWARD_TERMS: Final[list[str]]
 
 def outcome_names() -> list[str]:
     """The outcome names in code order: ``outcome_names()[code]``."""

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
 from qcsac._pygame import pygame
+from qcsac.sim import rate_command
 
 
 class Controls(Protocol):
@@ -42,8 +43,8 @@ class Controls(Protocol):
 def rate_action(pedal: float, wanted_angle: float, angle: float, steering: dict[str, Any], dt: float) -> list[float]:
     """The action [pedal, rate] that moves the wheel from ``angle`` to ``wanted_angle`` within ``dt``."""
     wanted_angle = max(-steering["max_wheel_angle"], min(steering["max_wheel_angle"], wanted_angle))
-    rate = (wanted_angle - angle) / (steering["max_rate"] * dt)
-    return [max(-1.0, min(1.0, pedal)), max(-1.0, min(1.0, rate))]
+    rate = float(rate_command(wanted_angle, angle, steering["max_rate"], 1.0 / dt))
+    return [max(-1.0, min(1.0, pedal)), rate]
 
 
 @dataclass

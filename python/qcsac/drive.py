@@ -43,11 +43,9 @@ from qcsac.demos.dataset import DemoDataset, Episode
 from qcsac.demos.generate import versions
 from qcsac.demos.storage import load, save
 from qcsac.drawing import RENDER_FPS, draw_scene
-from qcsac.sim import BatchSim, Outcome
+from qcsac.sim import OUTCOME_LABELS, BatchSim
 
 PROG = "python -m qcsac.drive"
-
-_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
 
 
 @dataclass(frozen=True)
@@ -167,7 +165,7 @@ class _Recorder:
         self.trace["observations"].append(info["final_obs"][0].copy())
         if not (terminated[0] or truncated[0]):
             return 0
-        self.last_outcome = _OUTCOME_LABELS[int(info["outcome"][0])]
+        self.last_outcome = OUTCOME_LABELS[int(info["outcome"][0])]
         episode = Episode(
             observations=np.stack(self.trace["observations"]),
             actions=np.stack(self.trace["actions"]),

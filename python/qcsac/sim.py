@@ -13,22 +13,51 @@ import json
 from collections.abc import Mapping
 from typing import Any
 
-from qcsac._sim import ACTION_SIZE, BENCHMARK_VERSION, BatchSim, BatchSnapshot, outcome_names
+import numpy as np
+
+from qcsac._sim import (
+    ACTION_SIZE,
+    BENCHMARK_VERSION,
+    OBSERVATION_FIELDS,
+    BatchSim,
+    BatchSnapshot,
+    outcome_names,
+)
+from qcsac._sim import REWARD_TERMS as _REWARD_TERMS
 
 __all__ = [
     "ACTION_SIZE",
     "BENCHMARK_VERSION",
+    "OUTCOME_LABELS",
     "REWARD_TERMS",
     "BatchSim",
     "BatchSnapshot",
+    "Obs",
     "Outcome",
     "config_digest",
     "default_config",
     "full_config",
 ]
 
-REWARD_TERMS: tuple[str, ...] = ("safe", "prog", "aux", "term")
-"""Column names of ``info["reward_terms"]``: R_safe, R_prog, R_aux, R_term (docs/benchmark.md, reward and outcomes)."""
+REWARD_TERMS: tuple[str, ...] = tuple(_REWARD_TERMS)
+"""Column names of ``info["reward_terms"]``: R_safe, R_prog, R_aux, R_term (docs/benchmark.md, reward and outcomes).
+Read from Rust, as is :class:`Obs`."""
+
+
+class Obs(enum.IntEnum):
+    """Index of each observation entry (``obs[:, Obs.SIDE_SLIP]``); ``Obs.RAYS`` is the first
+    of the ray distances. Named here for type checkers; the import fails if they ever
+    disagree with Rust's ``vehicle_sim::observation::index``."""
+
+    SIDE_SLIP = 0
+    V_LONG = 1
+    A_LONG = 2
+    A_LAT = 3
+    CROSS_TRACK = 4
+    HEADING = 5
+    YAW_RATE = 6
+    STEER_WHEEL_ANGLE = 7
+    RAYS = 8
 
 
 class Outcome(enum.IntEnum):
@@ -46,6 +75,19 @@ class Outcome(enum.IntEnum):
     def label(self) -> str:
         """The lower-case name the simulator uses (``"collision"``)."""
         return self.name.lower()
+
+
+def rate_command(wanted: Any, angle: Any, max_rate: float, gain: float, limit: float = 1.0) -> Any:
+    """The steering-wheel rate action that turns the wheel from ``angle`` toward ``wanted``
+    [rad]: gain·(wanted − angle)/max_rate, clipped to ±``limit`` (the action's range, or
+    less). A gain of 1/control_dt (20 /s) reaches the wanted angle within one step where
+    the actuator allows. The one law every scripted driver here steers with (the oracle,
+    the demonstrator, the recorder's devices); scalars or arrays alike."""
+    return np.clip(gain * (wanted - angle) / max_rate, -limit, limit)
+
+
+OUTCOME_LABELS: tuple[str, ...] = tuple(o.label for o in sorted(Outcome))
+"""``OUTCOME_LABELS[code]``: the label of each outcome code of ``info["outcome"]``."""
 
 
 def default_config() -> dict[str, Any]:
@@ -70,12 +112,15 @@ def config_digest(config: Mapping[str, Any] | None = None) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
-def _check_outcome_codes() -> None:
-    """Fails the import if the Rust outcome codes and ``Outcome`` ever disagree."""
+def _check_against_rust() -> None:
+    """Fails the import if ``Outcome`` or ``Obs`` ever disagree with the simulator's."""
     names = outcome_names()
     ours = [o.label for o in sorted(Outcome)]
     if names != ours:
         raise ImportError(f"qcsac.sim.Outcome {ours} does not match the simulator's outcomes {names}")
+    fields = [o.name.lower() for o in sorted(Obs)]
+    if fields != [*OBSERVATION_FIELDS, "rays"]:
+        raise ImportError(f"qcsac.sim.Obs {fields} does not match the simulator's observation {OBSERVATION_FIELDS}")
 
 
-_check_outcome_codes()
+_check_against_rust()

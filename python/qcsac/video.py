@@ -29,12 +29,10 @@ from PIL import Image
 from qcsac.drawing import RENDER_FPS, FrameArray, Hud, View, contact_sheet, draw_scene
 from qcsac.extras import require
 from qcsac.policies import EpisodicPolicy, Policy
-from qcsac.sim import BatchSim, Outcome
+from qcsac.sim import OUTCOME_LABELS, BatchSim, Outcome
 
 VideoFormat = Literal["mp4", "gif"]
 FORMATS: tuple[VideoFormat, ...] = ("mp4", "gif")
-
-_LABELS = tuple(o.label for o in sorted(Outcome))
 
 
 @dataclass
@@ -114,7 +112,7 @@ def play_episodes(
         for row in np.flatnonzero(running).tolist():
             trace = traces[row]
             trace.episode_return += float(reward[row])
-            trace.outcome = _LABELS[int(info["outcome"][row])]
+            trace.outcome = OUTCOME_LABELS[int(info["outcome"][row])]
             trace.scenes.append(sim.scene(row, last_step=True))
             trace.huds.append(
                 Hud.from_vehicle(

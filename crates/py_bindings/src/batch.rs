@@ -33,7 +33,7 @@ const VEHICLE_FIELDS: [VehicleField; 12] = [
 ];
 
 /// Reward terms per env in `info["reward_terms"]`: [safe, prog, aux, term].
-const REWARD_TERMS: usize = 4;
+const REWARD_TERMS: usize = vehicle_sim::reward::NUM_TERMS;
 
 /// N envs of one configuration, stepped in parallel with same-step autoreset.
 #[pyclass(name = "BatchSim", module = "qcsac._sim")]

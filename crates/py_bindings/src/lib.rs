@@ -25,4 +25,12 @@ mod _sim {
 
     #[pymodule_export]
     const BENCHMARK_VERSION: &str = vehicle_sim::BENCHMARK_VERSION;
+
+    /// The vehicle-state entries of the observation, by index; the rays follow them.
+    #[pymodule_export]
+    const OBSERVATION_FIELDS: [&str; vehicle_sim::observation::index::RAYS] = vehicle_sim::observation::index::NAMES;
+
+    /// The reward terms of `info["reward_terms"]`, by column.
+    #[pymodule_export]
+    const REWARD_TERMS: [&str; vehicle_sim::reward::NUM_TERMS] = vehicle_sim::reward::TERM_NAMES;
 }

@@ -9,6 +9,7 @@ use crate::config::{SimConfig, ACTION_SIZE};
 use crate::env::{Env, EnvState};
 use crate::error::{invalid, Result, SimError};
 use crate::outcome::Outcome;
+use crate::reward::NUM_TERMS;
 use crate::scenario::ScenarioPin;
 use crate::sensor::RaySensor;
 use crate::workers::Workers;
@@ -63,7 +64,7 @@ impl StepBuffers {
             truncated: vec![false; num_envs],
             outcome: vec![0; num_envs],
             final_obs: vec![0.0; num_envs * obs_size],
-            reward_terms: vec![0.0; num_envs * 4],
+            reward_terms: vec![0.0; num_envs * NUM_TERMS],
         }
     }
 
@@ -187,7 +188,7 @@ impl BatchSim {
         check_len("truncated", out.truncated.len(), n)?;
         check_len("outcome", out.outcome.len(), n)?;
         check_len("final_obs", out.final_obs.len(), n * k)?;
-        check_len("reward_terms", out.reward_terms.len(), n * 4)?;
+        check_len("reward_terms", out.reward_terms.len(), n * NUM_TERMS)?;
         if let Some(bad) = actions.iter().position(|a| !a.is_finite()) {
             return Err(SimError::NonFiniteAction { env: bad / ACTION_SIZE, component: bad % ACTION_SIZE });
         }
@@ -198,7 +199,7 @@ impl BatchSim {
             .zip(pins.iter().zip(ended.iter_mut()))
             .zip(actions.chunks(ACTION_SIZE))
             .zip(obs.chunks_mut(k).zip(final_obs.chunks_mut(k)))
-            .zip(reward_terms.chunks_mut(4).zip(reward.iter_mut()))
+            .zip(reward_terms.chunks_mut(NUM_TERMS).zip(reward.iter_mut()))
             .zip(terminated.iter_mut().zip(truncated.iter_mut()).zip(outcome.iter_mut()))
             .map(
                 |(

@@ -24,6 +24,11 @@ pub mod index {
     pub const STEER_WHEEL_ANGLE: usize = 7;
     /// First ray distance [m].
     pub const RAYS: usize = 8;
+
+    /// The names of entries 0 … RAYS − 1, in order: the one list every other language
+    /// reads (Python's `qcsac.sim.Obs`).
+    pub const NAMES: [&str; RAYS] =
+        ["side_slip", "v_long", "a_long", "a_lat", "cross_track", "heading", "yaw_rate", "steer_wheel_angle"];
 }
 
 /// Speed below which the side slip reads 0 [m/s]: the velocity direction is noise there.

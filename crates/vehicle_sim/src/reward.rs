@@ -5,6 +5,12 @@
 use crate::error::{non_negative, positive, Result};
 use serde::{Deserialize, Serialize};
 
+/// How many reward terms a step reports.
+pub const NUM_TERMS: usize = 4;
+/// The reward terms' names, in the order of every step's `reward_terms`: R_safe, R_prog,
+/// R_aux, R_term.
+pub const TERM_NAMES: [&str; NUM_TERMS] = ["safe", "prog", "aux", "term"];
+
 /// Reward weights and requirement values (the paper's).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -118,8 +124,8 @@ impl RewardTerms {
         -p.safe_weight * self.safe + p.progress_weight * self.progress + p.aux_weight * self.aux + self.terminal
     }
 
-    /// [safe, prog, aux, term].
-    pub fn as_array(&self) -> [f64; 4] {
+    /// [safe, prog, aux, term] (the order of [`TERM_NAMES`]).
+    pub fn as_array(&self) -> [f64; NUM_TERMS] {
         [self.safe, self.progress, self.aux, self.terminal]
     }
 }

@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.demos.observation import CROSS_TRACK, HEADING, SIDE_SLIP, STEER_WHEEL_ANGLE, V_LONG, YAW_RATE
 from qcsac.demos.perception import RoadGeometry
 from qcsac.demos.settings import DemonstratorSettings
+from qcsac.sim import Obs, rate_command
 
 FloatArray = NDArray[np.float64]
 
@@ -179,7 +179,9 @@ class Demonstrator:
         self._noticed_at[rows] = -1
         # The car starts straight in its lane, so the road is in full view now.
         self._right_edge[rows] = self.geometry.right_edge(obs)
-        self._target_lane[rows] = self.geometry.lane_of(obs[:, CROSS_TRACK].astype(np.float64), self._right_edge[rows])
+        self._target_lane[rows] = self.geometry.lane_of(
+            obs[:, Obs.CROSS_TRACK].astype(np.float64), self._right_edge[rows]
+        )
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         """(N, 2) float32 actions [pedal, steering-wheel rate] for the current observations."""
@@ -188,8 +190,8 @@ class Demonstrator:
         depth = self._history.shape[1]
         self._history[rows, self._t % depth] = obs
         seen = self._history[rows, (self._t - self._delay) % depth].astype(np.float64)
-        side_slip, yaw_rate, speed = seen[:, SIDE_SLIP], seen[:, YAW_RATE], seen[:, V_LONG]
-        wheel = obs[:, STEER_WHEEL_ANGLE].astype(np.float64)
+        side_slip, yaw_rate, speed = seen[:, Obs.SIDE_SLIP], seen[:, Obs.YAW_RATE], seen[:, Obs.V_LONG]
+        wheel = obs[:, Obs.STEER_WHEEL_ANGLE].astype(np.float64)
 
         sliding = (np.abs(side_slip) > s.slide_side_slip) | (np.abs(yaw_rate) > s.slide_yaw_rate)
         self._noticed_at = np.where((self._noticed_at < 0) & sliding, self._t, self._noticed_at)
@@ -204,14 +206,14 @@ class Demonstrator:
         caution_pedal = np.where(speed > self._caution_speed, s.caution_pedal, hold)
 
         lane_y = self._choose_lane(seen.astype(np.float32), np.maximum(speed, 1.0) * self._notice_time)
-        cross_track, heading = seen[:, CROSS_TRACK], seen[:, HEADING]
+        cross_track, heading = seen[:, Obs.CROSS_TRACK], seen[:, Obs.HEADING]
         top = s.swerve_gain * s.lane_change_speed
         lateral_speed = np.clip(s.swerve_gain * s.lane_gain * (lane_y - cross_track), -top, top)
         # Never more than 30° off the road, however slow the car.
         wanted_heading = np.arcsin(np.clip(lateral_speed / np.maximum(speed, 1.0), -0.5, 0.5))
         # Steering alone gives the car a side slip, l_r/L·δ at a crawl, falling to 0 near
         # ``steady_side_slip_speed`` as the rear tires take up slip; the slide is the rest.
-        road_wheel = seen[:, STEER_WHEEL_ANGLE] / self._ratio
+        road_wheel = seen[:, Obs.STEER_WHEEL_ANGLE] / self._ratio
         fade = np.clip(1.0 - (speed / s.steady_side_slip_speed) ** 2, 0.0, 1.0)
         slide = side_slip - fade * np.arctan(self._rear_share * np.tan(road_wheel))
         counter_steer = self._gain * (s.side_slip_gain * slide - s.yaw_rate_gain * yaw_rate)
@@ -230,9 +232,7 @@ class Demonstrator:
 
         # The hands feel the wheel now: its angle is read from the current observation.
         wheel_target = np.clip(self._ratio * self._intent, -self._max_wheel, self._max_wheel)
-        rate = np.clip(
-            s.steer_tracking_gain * (wheel_target - wheel) / self._max_rate, -s.max_steer_rate, s.max_steer_rate
-        )
+        rate = rate_command(wheel_target, wheel, self._max_rate, s.steer_tracking_gain, s.max_steer_rate)
         rate = np.where(frozen, 0.0, rate)
         pedal = np.where(panic, s.panic_brake_pedal, np.where(cautious, caution_pedal, s.cruise_pedal))
         self._t += 1
@@ -249,7 +249,7 @@ class Demonstrator:
         nearest_only = noticed & (distance == distance.min(axis=1, keepdims=True))
         blocked = np.where(self._wrong_lane[:, None], nearest_only, noticed)
         must_change = blocked[rows, self._target_lane]
-        car_lane = geometry.lane_of(seen[:, CROSS_TRACK].astype(np.float64), self._right_edge)
+        car_lane = geometry.lane_of(seen[:, Obs.CROSS_TRACK].astype(np.float64), self._right_edge)
         offset = self._lanes[None, :] - car_lane[:, None]
         # Nearest lane first; between two equally near, the driver's preferred side.
         cost = np.abs(offset) - 0.25 * self._side[:, None] * np.sign(offset)

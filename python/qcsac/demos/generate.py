@@ -17,9 +17,7 @@ import numpy as np
 from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
 from qcsac.demos.demonstrator import Demonstrator, draw_episode
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.sim import BatchSim, Outcome
-
-_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
+from qcsac.sim import OUTCOME_LABELS, BatchSim
 
 
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
@@ -105,7 +103,7 @@ def _run_wave(
             observations=np.concatenate([obs_steps[: lengths[k], k], final[k][None]]),
             actions=action_steps[: lengths[k], k],
             rewards=reward_steps[: lengths[k], k],
-            outcome=_OUTCOME_LABELS[outcomes[k]],
+            outcome=OUTCOME_LABELS[outcomes[k]],
         )
         for k in range(n)
     ]

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.demos.observation import CROSS_TRACK, HEADING, RAYS
+from qcsac.sim import Obs
 
 FloatArray = NDArray[np.float64]
 
@@ -41,7 +41,7 @@ class RoadGeometry:
     @property
     def observation_size(self) -> int:
         """Length of an observation: the vehicle state and one distance per ray."""
-        return RAYS + int(self.ray_azimuths.shape[0])
+        return Obs.RAYS + int(self.ray_azimuths.shape[0])
 
     @classmethod
     def from_config(cls, config: dict[str, Any]) -> RoadGeometry:
@@ -61,9 +61,9 @@ class RoadGeometry:
 
     def ray_hits(self, obs: NDArray[np.float32]) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
         """Hit points (x, y), each (N, num_rays), in the starting lane's frame, and which rays hit."""
-        distance = obs[:, RAYS:].astype(np.float64)
-        heading = obs[:, HEADING : HEADING + 1].astype(np.float64)
-        y_car = obs[:, CROSS_TRACK : CROSS_TRACK + 1].astype(np.float64)
+        distance = obs[:, Obs.RAYS :].astype(np.float64)
+        heading = obs[:, Obs.HEADING : Obs.HEADING + 1].astype(np.float64)
+        y_car = obs[:, Obs.CROSS_TRACK : Obs.CROSS_TRACK + 1].astype(np.float64)
         direction = heading + self.ray_azimuths
         x = self.bumper_offset * np.cos(heading) + distance * np.cos(direction)
         y = y_car + self.bumper_offset * np.sin(heading) + distance * np.sin(direction)

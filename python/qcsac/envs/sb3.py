@@ -36,9 +36,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 from qcsac.drawing import Hud, draw_scene
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import BatchSim, Outcome
-
-_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
+from qcsac.sim import OUTCOME_LABELS, BatchSim
 
 
 class ScaledObservation(BaseFeaturesExtractor):
@@ -112,7 +110,7 @@ class BatchVecEnv(VecEnv):
         self._steps += 1
         self._returns += reward
         outcomes = info["outcome"]
-        infos: list[dict[str, Any]] = [{"outcome": _OUTCOME_LABELS[o]} for o in outcomes.tolist()]
+        infos: list[dict[str, Any]] = [{"outcome": OUTCOME_LABELS[o]} for o in outcomes.tolist()]
         elapsed = round(time.perf_counter() - self._t0, 6)
         for i in np.flatnonzero(done):
             infos[i]["terminal_observation"] = info["final_obs"][i]

@@ -22,12 +22,10 @@ from numpy.typing import NDArray
 from qcsac.drawing import RENDER_FPS, Hud, draw_scene
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import REWARD_TERMS, BatchSim, Outcome
+from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
 
 Observation = NDArray[np.float32]
 Action = NDArray[np.float32]
-
-_OUTCOME_LABELS = tuple(o.label for o in sorted(Outcome))
 
 
 class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
@@ -109,7 +107,7 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         # An unpinned episode that ended was already replaced by a fresh draw.
         self._continuation = obs[0] if ended and not self._pinned else None
         terms = info["reward_terms"][0].tolist()
-        self._outcome = _OUTCOME_LABELS[info["outcome"][0]]
+        self._outcome = OUTCOME_LABELS[info["outcome"][0]]
         step_info = {
             "outcome": self._outcome,
             "reward_terms": dict(zip(REWARD_TERMS, terms)),

@@ -35,12 +35,12 @@ from numpy.typing import NDArray
 from qcsac.drawing import RENDER_FPS, Hud, draw_scene
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import REWARD_TERMS, BatchSim, Outcome
+from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
 
 Observations = NDArray[np.float32]
 Actions = NDArray[np.float32]
 
-_OUTCOME_LABELS = np.array([o.label for o in sorted(Outcome)], dtype=object)
+_OUTCOME_LABELS = np.array(OUTCOME_LABELS, dtype=object)
 
 
 def object_array(items: list[Any]) -> NDArray[np.object_]:

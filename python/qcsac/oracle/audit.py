@@ -34,12 +34,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label, _obstacle_end
-from qcsac.oracle.rollout import CROSS_TRACK
 from qcsac.oracle.steering import Steering, counter_steer
-from qcsac.sim import BatchSim, Outcome, full_config
+from qcsac.sim import BatchSim, Obs, Outcome, full_config
 
-V_LONG = 1
-"""Observation index of the longitudinal speed [m/s]."""
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
 BRAKE = -0.3
@@ -109,7 +106,7 @@ class AfterPassDriver:
         n = len(self.plans)
         actions = np.zeros((n, 2), dtype=np.float32)
         passed = self.t >= self.pass_steps
-        self.pass_speed = np.where(self.t == self.pass_steps, obs[:, V_LONG], self.pass_speed)
+        self.pass_speed = np.where(self.t == self.pass_steps, obs[:, Obs.V_LONG], self.pass_speed)
         for i in np.flatnonzero(~passed | b.oracle):
             plan = self.plans[i]
             actions[i] = plan[min(self.t[i], len(plan) - 1)]
@@ -117,14 +114,16 @@ class AfterPassDriver:
         if rows.size:
             o = obs[rows]
             lane = (
-                np.zeros(rows.size) if b.start_lane else np.round(o[:, CROSS_TRACK] / self.lane_width) * self.lane_width
+                np.zeros(rows.size)
+                if b.start_lane
+                else np.round(o[:, Obs.CROSS_TRACK] / self.lane_width) * self.lane_width
             )
             wheel = counter_steer(o, lane, LANE_GAIN)
             if b.weave_deg:
                 phase = ((self.t[rows] - self.pass_steps[rows]) * self.dt / b.weave_period) % 1.0
                 wheel = wheel + np.where(phase < 0.5, 1.0, -1.0) * math.radians(b.weave_deg)
             target = self.pass_speed[rows] if b.speed is None else np.full(rows.size, b.speed)
-            error = target - o[:, V_LONG]
+            error = target - o[:, Obs.V_LONG]
             # Brake no harder than the wheels can take without locking (no ABS): -0.3.
             pedal = np.where(target == 0.0, BRAKE, np.clip(0.3 * error, BRAKE, 0.4))
             actions[rows, 0] = pedal

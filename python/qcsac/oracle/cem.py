@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.oracle.rollout import CROSS_TRACK, Controller, Rollouts, progress_score, roll_out
+from qcsac.oracle.rollout import Controller, Rollouts, progress_score, roll_out
 from qcsac.oracle.steering import Steering, counter_steer
+from qcsac.sim import Obs
 
 
 @dataclass(frozen=True)
@@ -86,7 +87,7 @@ def segment_controller(theta: NDArray[np.float64], settings: CemSettings, config
         if segment < m:
             road_wheel, pedal = angles[:, segment], pedals[:, segment]
         else:
-            lane = np.round(obs[:, CROSS_TRACK] / lane_width) * lane_width
+            lane = np.round(obs[:, Obs.CROSS_TRACK] / lane_width) * lane_width
             road_wheel, pedal = counter_steer(obs, lane, 0.04), np.zeros(len(obs))
         return np.stack([pedal, steering.rate_toward(road_wheel, obs)], axis=1).astype(np.float32)
 

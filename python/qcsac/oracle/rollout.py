@@ -15,13 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import BatchSim, Outcome
+from qcsac.sim import BatchSim, Obs, Outcome
 
 Controller = Callable[[NDArray[np.float32], int], NDArray[np.float32]]
 """(observations (N, 98), step index) -> actions (N, 2) float32."""
-
-CROSS_TRACK = 4
-"""Observation index of the cross-track error d from the starting lane [m, left +]."""
 
 
 @dataclass
@@ -63,7 +60,7 @@ def roll_out(
     steps = np.full(n, horizon, dtype=np.int32)
     actions = np.zeros((horizon, n, 2), dtype=np.float32)
     state = sim.vehicle_state()
-    x_end, d_end = np.array(state["x"]), obs[:, CROSS_TRACK].astype(np.float64)
+    x_end, d_end = np.array(state["x"]), obs[:, Obs.CROSS_TRACK].astype(np.float64)
     final_obs = np.zeros_like(obs)
     for t in range(horizon):
         act = np.ascontiguousarray(controller(obs, t), dtype=np.float32)
@@ -73,7 +70,7 @@ def roll_out(
         running = outcome == 0
         last = sim.vehicle_state(last_step=True)
         x_end[running] = last["x"][running]
-        d_end[running] = info["final_obs"][running, CROSS_TRACK]
+        d_end[running] = info["final_obs"][running, Obs.CROSS_TRACK]
         outcome[ended] = info["outcome"][ended]
         final_obs[ended] = info["final_obs"][ended]
         steps[ended] = t + 1

@@ -14,8 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-SIDE_SLIP, CROSS_TRACK, HEADING, YAW_RATE, STEER_WHEEL = 0, 4, 5, 6, 7
-"""Observation indices the laws read."""
+from qcsac.sim import Obs, rate_command
 
 TRACKING_GAIN = 20.0
 """Steering-wheel rate per radian of steering-wheel angle error [1/s]."""
@@ -38,13 +37,13 @@ class Steering:
     def rate_toward(self, road_wheel: NDArray[np.float64], obs: NDArray[np.float32]) -> NDArray[np.float64]:
         """The rate action [−1, 1] that turns the steering wheel toward a road-wheel angle target."""
         target = np.clip(road_wheel * self.ratio, -self.max_wheel_angle, self.max_wheel_angle)
-        rate = TRACKING_GAIN * (target - obs[:, STEER_WHEEL]) / self.max_rate
-        return np.clip(rate, -1.0, 1.0)
+        rate: NDArray[np.float64] = rate_command(target, obs[:, Obs.STEER_WHEEL_ANGLE], self.max_rate, TRACKING_GAIN)
+        return rate
 
 
 def sliding(obs: NDArray[np.float32]) -> NDArray[np.bool_]:
     """Rows whose side slip or yaw rate is beyond a caught car's."""
-    slide: NDArray[np.bool_] = (np.abs(obs[:, SIDE_SLIP]) > np.radians(2.0)) | (np.abs(obs[:, YAW_RATE]) > 0.15)
+    slide: NDArray[np.bool_] = (np.abs(obs[:, Obs.SIDE_SLIP]) > np.radians(2.0)) | (np.abs(obs[:, Obs.YAW_RATE]) > 0.15)
     return slide
 
 
@@ -59,8 +58,8 @@ def counter_steer(
     """The road-wheel angle target [rad] that catches the slide and heads for ``lane_offset`` [m]."""
     o = obs.astype(np.float64)
     return (
-        side_slip_gain * o[:, SIDE_SLIP]
-        - yaw_rate_gain * o[:, YAW_RATE]
-        - heading_gain * o[:, HEADING]
-        - cross_track_gain * (o[:, CROSS_TRACK] - lane_offset)
+        side_slip_gain * o[:, Obs.SIDE_SLIP]
+        - yaw_rate_gain * o[:, Obs.YAW_RATE]
+        - heading_gain * o[:, Obs.HEADING]
+        - cross_track_gain * (o[:, Obs.CROSS_TRACK] - lane_offset)
     )
