@@ -33,6 +33,15 @@ def test_round_trip_through_minari(tmp_path: Path) -> None:
     np.testing.assert_array_equal(first.observations[:-1], data.observations[: data.episode_lengths[0]])
     assert_same_dataset(data, from_minari(path))
     assert_same_dataset(data, from_minari(path / "data"))
+    # The dataset describes itself: author, description, benchmark version, and each
+    # episode's outcome on its last step's info.
+    meta = opened.storage.metadata
+    assert meta["author"] and "kick plate" in meta["description"] and meta["benchmark_version"] == "v2"
+    labels = meta["outcome_labels"]
+    for k, episode in enumerate(opened.iterate_episodes()):
+        codes = np.asarray(episode.infos["outcome"])
+        assert len(codes) == len(episode.observations) and (codes[:-1] == 0).all()
+        assert labels[int(codes[-1])] == data.episode_outcomes[k]
 
 
 def test_export_by_id_is_found_by_minari_and_by_load(minari_root: Path) -> None:

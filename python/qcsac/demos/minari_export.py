@@ -30,12 +30,20 @@ from qcsac.demos.dataset import DemoDataset, DemoFormatError, Episode, from_epis
 from qcsac.envs import ENV_ID
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.extras import available, require
-from qcsac.sim import BatchSim
+from qcsac.sim import BENCHMARK_VERSION, OUTCOME_LABELS, BatchSim
 
 DEFAULT_DATASET_ID = "qcsac/OversteerAvoidance/demos-v2"
 """Minari id given to exported sets unless another is named."""
 
 _SETTINGS_KEY = "qcsac_settings"
+AUTHOR = "qcsac contributors"
+DESCRIPTION = (
+    "Demonstrations of oversteer control and collision avoidance (Lee & Kong's benchmark, qcsac "
+    "benchmark {version}): a car at 70 km/h crosses a kick plate on a half-grip road, starts to slide, "
+    "and must regain grip while steering around obstacles. Observation: side slip, speed, accelerations, "
+    "cross-track and heading error, yaw rate, steering-wheel angle and 90 ray distances; action: pedal "
+    "and steering-wheel rate. Per step, infos['outcome'] is the outcome code (metadata outcome_labels)."
+)
 
 
 def minari_root() -> Path:
@@ -97,7 +105,9 @@ def to_minari(
                     rewards=episode.rewards,
                     terminations=dataset.terminated[start : start + length],
                     truncations=dataset.truncated[start : start + length],
-                    infos={},
+                    # Each step's outcome code (qcsac.sim.Outcome; 0 while running): the
+                    # episode's outcome sits on its last step, as info["outcome"] has it.
+                    infos={"outcome": _outcome_codes(len(episode.observations), str(dataset.episode_outcomes[i]))},
                 )
             )
         storage.update_episodes(buffers)
@@ -112,7 +122,10 @@ def to_minari(
                 "dataset_id": dataset_id,
                 "minari_version": minari.__version__,
                 "algorithm_name": str(dataset.settings.get("source", "unknown")),
-                "description": "Oversteer control and collision avoidance demonstrations (qcsac).",
+                "author": {AUTHOR},
+                "description": DESCRIPTION.format(version=BENCHMARK_VERSION),
+                "benchmark_version": BENCHMARK_VERSION,
+                "outcome_labels": list(OUTCOME_LABELS),
                 _SETTINGS_KEY: json.dumps(dataset.settings, sort_keys=True),
             }
         )
@@ -121,6 +134,12 @@ def to_minari(
         shutil.rmtree(building, ignore_errors=True)
         raise
     return target
+
+
+def _outcome_codes(length: int, outcome: str) -> np.ndarray:
+    codes = np.zeros(length, dtype=np.int64)
+    codes[-1] = OUTCOME_LABELS.index(outcome)
+    return codes
 
 
 def minari_data_path(source: str | os.PathLike[str]) -> Path:
