@@ -4,6 +4,7 @@ reports the state, the action and the outcome."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -21,6 +22,7 @@ from qcsac.drawing import (
     SUCCESS_BANNER,
     THROTTLE,
     TIMEOUT_BANNER,
+    VELOCITY,
     Hud,
     View,
     banner_colour,
@@ -38,6 +40,26 @@ def pixels_of(frame: np.ndarray, *colours: tuple[int, int, int]) -> np.ndarray:
         mask |= (frame == np.array(colour, dtype=np.uint8)).all(axis=-1)
     rows, cols = np.nonzero(mask)
     return np.stack([cols, rows], axis=1).astype(np.float64) + 0.5
+
+
+def assert_car_drawn_where_it_is(frame: np.ndarray, scene: dict[str, Any], view: View | None = None) -> None:
+    """The car's footprint (rasterised from the scene) is painted in the car's colours (its
+    body, its heading, the velocity arrow over it): almost all of it, and centred on it."""
+    from PIL import ImageDraw
+
+    view = view or View()
+    corners = [tuple(p) for p in view.to_pixels(scene, np.asarray(scene["car"], dtype=np.float64))]
+    mask_image = Image.new("L", (frame.shape[1], frame.shape[0]), 0)
+    ImageDraw.Draw(mask_image).polygon(corners, fill=255)
+    mask = np.asarray(mask_image) > 0
+    painted = np.zeros_like(mask)
+    for colour in (CAR, HEADING, VELOCITY):
+        painted |= (frame == np.array(colour, dtype=np.uint8)).all(axis=-1)
+    inside = painted & mask
+    assert inside.sum() >= 0.8 * mask.sum() and mask.sum() > 200, (inside.sum(), mask.sum())
+    rows, cols = np.nonzero(inside)
+    mrows, mcols = np.nonzero(mask)
+    np.testing.assert_allclose([cols.mean(), rows.mean()], [mcols.mean(), mrows.mean()], atol=1.5)
 
 
 def car_centre_pixels(env: gym.Env[object, object]) -> np.ndarray:
@@ -61,9 +83,7 @@ def test_frame_shape_and_car_position(ego_lane: int) -> None:
             3,
         )
         assert frame.shape[0] == View().road_size(5.25)[1] + View().hud_height
-        car = pixels_of(frame, CAR, HEADING)  # the heading line is drawn over the body
-        assert len(car) > 200, "the car is visible"
-        np.testing.assert_allclose(car.mean(axis=0), car_centre_pixels(env), atol=1.5)
+        assert_car_drawn_where_it_is(frame, env.unwrapped.sim.scene(0, last_step=True))  # type: ignore[attr-defined]
 
 
 def test_car_moves_across_the_frame_with_its_lane() -> None:
@@ -247,3 +267,32 @@ def test_render_test_episode_plays_evaluates_scenario(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as e:
         render(["--episodes", "3"])
     assert e.value.code == 2
+
+
+def test_the_car_is_anti_aliased_and_its_heading_shows_above_the_velocity() -> None:
+    sim = BatchSim(1, seed=0, threads=1)
+    sim.reset(scenarios=[{"kick_impulse": 0.0, "obstacles": [], "ego_lane": 1}])
+    scene = sim.scene(0)
+    scene["velocity"] = np.array([19.4, 0.0])  # straight ahead: the arrow runs along the heading line
+    scene["car"] = np.asarray(scene["car"]) @ np.array([[np.cos(0.05), np.sin(0.05)], [-np.sin(0.05), np.cos(0.05)]])
+    frame = draw_scene(scene, View(hud=False))
+    assert len(pixels_of(frame, HEADING)) > 20, "the heading is drawn over the velocity arrow"
+    # Edge pixels are blends of the car's blue and the road, not two offset blocks of pure blue.
+    blue = frame[..., 2].astype(int) - frame[..., 0].astype(int)
+    pure = (frame == np.array(CAR, dtype=np.uint8)).all(axis=-1)
+    assert ((blue > 40) & ~pure).sum() > 30
+
+
+def test_hud_shows_return_reward_terms_cross_track_and_the_nearest_obstacle() -> None:
+    from qcsac.drawing import obstacle_gap
+
+    hud = Hud(step=3, time=0.15, speed=19.4, side_slip=0.0, yaw_rate=0.0, steer_wheel_angle=0.0,
+              episode_return=12.34, reward_terms=(0.5, 0.97, 0.8, 0.0), cross_track=-1.25)  # fmt: skip
+    row = dict(hud.reward_readouts(4.0))
+    assert row == {"return": "+12.3", "R_safe": "+0.50", "R_prog": "+0.97", "R_aux": "+0.80", "R_term": "0.00",
+                   "d": "−1.25 m", "obstacle": "4.0 m"}  # fmt: skip
+    # The gap from the car's nearest corner to a box, by hand: corners at x ≤ 2, box from x = 5.
+    scene = {"car": np.array([[2.0, 1.0], [2.0, -1.0], [-2.0, -1.0], [-2.0, 1.0]]),
+             "obstacles": np.array([[5.0, -0.5, 9.5, 0.5], [1.0, 4.0, 3.0, 6.0]])}  # fmt: skip
+    assert obstacle_gap(scene) == pytest.approx(3.0)
+    assert obstacle_gap({"car": scene["car"], "obstacles": np.zeros((0, 4))}) is None

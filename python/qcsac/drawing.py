@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw, ImageFont
 
-from qcsac.sim import Outcome, default_config
+from qcsac.sim import REWARD_TERMS, Obs, Outcome, default_config
 
 RENDER_FPS = round(1.0 / default_config()["timing"]["control_dt"])
 """Frames per second of a rendered episode: one frame per control step."""
@@ -72,7 +72,7 @@ class View:
     @property
     def hud_height(self) -> int:
         """Height of the HUD panel [px]; 0 without one."""
-        return round(7.5 * self.pixels_per_metre) if self.hud else 0
+        return round(11.5 * self.pixels_per_metre) if self.hud else 0
 
     def road_size(self, road_half_width: float) -> tuple[int, int]:
         """(width, height) of the road part of a frame [px]."""
@@ -122,6 +122,12 @@ class Hud:
     """How the episode stands (a ``qcsac.sim.Outcome`` label); anything but running draws the banner."""
     title: str = ""
     """A caption at the panel's left (policy, episode, seed)."""
+    episode_return: float | None = None
+    """The return so far (None: not shown)."""
+    reward_terms: tuple[float, ...] | None = None
+    """The last step's unweighted [R_safe, R_prog, R_aux, R_term] (None: not shown)."""
+    cross_track: float | None = None
+    """Cross-track error d from the starting lane [m], left + (None: not shown)."""
 
     @classmethod
     def from_vehicle(
@@ -132,8 +138,13 @@ class Hud:
         action: Sequence[float] | NDArray[np.floating[Any]] = (0.0, 0.0),
         outcome: str = Outcome.RUNNING.label,
         title: str = "",
+        episode_return: float | None = None,
+        reward_terms: Sequence[float] | NDArray[np.floating[Any]] | None = None,
+        observation: NDArray[np.floating[Any]] | None = None,
     ) -> Hud:
-        """The HUD of a ``BatchSim.vehicle`` dict after ``step`` steps, the last with ``action``."""
+        """The HUD of a ``BatchSim.vehicle`` dict after ``step`` steps, the last with ``action``;
+        the return so far, the last reward terms and the observation (for the cross-track
+        error) where the caller has them."""
         pedal, steer_rate = (float(a) for a in np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0))
         return cls(
             step=step,
@@ -146,6 +157,9 @@ class Hud:
             steer_rate=steer_rate,
             outcome=outcome,
             title=title,
+            episode_return=None if episode_return is None else float(episode_return),
+            reward_terms=None if reward_terms is None else tuple(float(t) for t in reward_terms),
+            cross_track=None if observation is None else float(observation[Obs.CROSS_TRACK]),
         )
 
     def readouts(self) -> list[tuple[str, str]]:
@@ -158,6 +172,19 @@ class Hud:
             ("yaw rate", f"{_signed(math.degrees(self.yaw_rate))}°/s"),
             ("wheel", f"{_signed(math.degrees(self.steer_wheel_angle), 0)}°"),
         ]
+
+    def reward_readouts(self, obstacle_gap: float | None) -> list[tuple[str, str]]:
+        """The third row: return so far, the reward terms, cross-track error, nearest obstacle."""
+        row = []
+        if self.episode_return is not None:
+            row.append(("return", _signed(self.episode_return)))
+        if self.reward_terms is not None:
+            row += [(f"R_{name}", _signed(value, 2)) for name, value in zip(REWARD_TERMS, self.reward_terms)]
+        if self.cross_track is not None:
+            row.append(("d", f"{_signed(self.cross_track, 2)} m"))
+        if obstacle_gap is not None:
+            row.append(("obstacle", f"{obstacle_gap:.1f} m"))
+        return row
 
     def banner(self) -> str | None:
         """The final frame's banner text (``"COLLISION at 3.45 s"``), None while running."""
@@ -206,23 +233,53 @@ def draw_scene(scene: Mapping[str, Any], view: View | None = None, hud: Hud | No
     for end in pixels(scene["ray_ends"]):
         ray_draw.line([origin, end], fill=(*RAY, RAY_ALPHA), width=1)
     image = Image.alpha_composite(image.convert("RGBA"), rays).convert("RGB")
+    image = _draw_car(image, scene, view, pixels)
     draw = ImageDraw.Draw(image)
-    line_width = max(2, round(view.pixels_per_metre / 4))
-    draw.polygon(pixels(scene["car"]), fill=CAR)
-    car = np.asarray(scene["car"])
-    front_centre = 0.5 * (car[0] + car[1])
-    body_centre = car.mean(axis=0)
-    draw.line(pixels([body_centre, front_centre]), fill=HEADING, width=line_width)
-    position = np.asarray(scene["position"])
-    tip = position + view.velocity_horizon * np.asarray(scene["velocity"])
-    draw.line(pixels([position, tip]), fill=VELOCITY, width=line_width)
     if view.hud:
         # Everything outside the road rectangle (an off-road car) is clipped by the panel.
         draw.rectangle([0, road_height, width, image.height], fill=PANEL)
-        _draw_panel(draw, view, road_height, hud, float(scene["time"]))
+        _draw_panel(draw, view, road_height, hud, float(scene["time"]), obstacle_gap(scene))
     if hud is not None and hud.banner() is not None:
         _draw_banner(draw, view, hud)
     return np.asarray(image, dtype=np.uint8)
+
+
+SUPERSAMPLE = 4
+"""The car and its arrows are drawn this many times finer, then filtered down: anti-aliased edges."""
+
+
+def _draw_car(image: Image.Image, scene: Mapping[str, Any], view: View, pixels: Any) -> Image.Image:
+    """The car, its velocity (where it would be in ``velocity_horizon``) and, above it, its
+    heading, on a supersampled layer composited over the road."""
+    k = SUPERSAMPLE
+    layer = Image.new("RGBA", (image.width * k, image.height * k), (0, 0, 0, 0))
+    draw = ImageDraw.Draw(layer)
+
+    def fine(points: Any) -> list[tuple[float, float]]:
+        return [(k * x, k * y) for x, y in pixels(points)]
+
+    width = k * max(2, round(view.pixels_per_metre / 4))
+    draw.polygon(fine(scene["car"]), fill=(*CAR, 255))
+    car = np.asarray(scene["car"])
+    position = np.asarray(scene["position"])
+    tip = position + view.velocity_horizon * np.asarray(scene["velocity"])
+    draw.line(fine([position, tip]), fill=(*VELOCITY, 255), width=width)
+    # The heading last, so the velocity arrow never hides it when the car runs straight.
+    draw.line(fine([car.mean(axis=0), 0.5 * (car[0] + car[1])]), fill=(*HEADING, 255), width=width)
+    small = layer.resize(image.size, Image.Resampling.BOX)
+    return Image.alpha_composite(image.convert("RGBA"), small).convert("RGB")
+
+
+def obstacle_gap(scene: Mapping[str, Any]) -> float | None:
+    """The distance from the car's footprint corners to the nearest obstacle box [m]; None
+    without obstacles (0 when a corner is inside one)."""
+    boxes = np.asarray(scene["obstacles"], dtype=np.float64).reshape(-1, 4)
+    if not len(boxes):
+        return None
+    corners = np.asarray(scene["car"], dtype=np.float64)[:, None, :]
+    dx = np.maximum(np.maximum(boxes[None, :, 0] - corners[..., 0], corners[..., 0] - boxes[None, :, 2]), 0.0)
+    dy = np.maximum(np.maximum(boxes[None, :, 1] - corners[..., 1], corners[..., 1] - boxes[None, :, 3]), 0.0)
+    return float(np.hypot(dx, dy).min())
 
 
 @functools.lru_cache(maxsize=8)
@@ -241,8 +298,11 @@ def _text(draw: ImageDraw.ImageDraw, xy: tuple[float, float], text: str, size: i
     draw.text(xy, text, font=font, fill=fill)
 
 
-def _draw_panel(draw: ImageDraw.ImageDraw, view: View, top: int, hud: Hud | None, time: float) -> None:
-    """The readouts on the panel's first row, the two action bars on its second."""
+def _draw_panel(
+    draw: ImageDraw.ImageDraw, view: View, top: int, hud: Hud | None, time: float, gap: float | None = None
+) -> None:
+    """The readouts on the panel's first row, the two action bars on its second, the
+    return, reward terms, cross-track error and nearest obstacle on its third."""
     unit = view.pixels_per_metre
     size = max(10, round(1.6 * unit))
     pad = round(0.8 * unit)
@@ -273,6 +333,13 @@ def _draw_panel(draw: ImageDraw.ImageDraw, view: View, top: int, hud: Hud | None
     _text(draw, (steer_left + bar_width - 3 * label_size, bar_top + bar_height + 2), "right", label_size, TEXT)
     if hud.title:
         _text(draw, (steer_left + bar_width + 2 * pad, bar_top), hud.title, label_size, TEXT)
+    third = bar_top + bar_height + round(2.2 * unit)
+    row = hud.reward_readouts(gap)
+    column = (width - 2 * pad) / max(len(row), 8)
+    for k, (label, value) in enumerate(row):
+        x = pad + k * column
+        _text(draw, (x, third), label, label_size, (170, 170, 176))
+        _text(draw, (x + 0.0, third + 0.9 * label_size), value, round(0.85 * size), TEXT)
 
 
 def _bar(draw: ImageDraw.ImageDraw, box: tuple[int, int, int, int], value: float, colour: tuple[int, int, int]) -> None:

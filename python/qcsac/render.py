@@ -148,9 +148,17 @@ def main(argv: list[str] | None = None) -> int:
         from qcsac.learn.evaluation import evaluation_scenarios
 
         args.scenario = evaluation_scenarios(args.test_episode + 1, args.seed, args.config, threads=1)[-1]
+        title = f"{title}  test {args.test_episode}"
     if args.out is not None:
         episode = record_episode(
-            policy, args.out, seed=args.seed, config=args.config, scenario=args.scenario, view=view, sheet=args.sheet
+            policy,
+            args.out,
+            seed=args.seed,
+            config=args.config,
+            scenario=args.scenario,
+            view=view,
+            sheet=args.sheet,
+            title=title if args.test_episode is not None else "",
         )
         print(f"{args.policy}: {episode.outcome} after {episode.steps} steps, return {episode.episode_return:.1f}")
         print(f"  -> {episode.path}" + (f", {args.sheet}" if args.sheet else ""))

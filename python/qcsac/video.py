@@ -95,11 +95,18 @@ def play_episodes(
     if isinstance(policy, EpisodicPolicy):
         policy.start(np.arange(episodes, dtype=np.int64), obs)
     caption = (title + "   ") if title else ""
+
+    def name(i: int) -> str:
+        # One titled episode is named by its title alone (a test episode's title says which).
+        return title if title and episodes == 1 else f"{caption}episode {i}"
+
     traces = [EpisodeTrace(index=i) for i in range(episodes)]
     vehicles = sim.vehicle_state()
     for i, trace in enumerate(traces):
         trace.scenes.append(sim.scene(i))
-        trace.huds.append(Hud.from_vehicle(_row(vehicles, i), step=0, title=f"{caption}episode {i}"))
+        trace.huds.append(
+            Hud.from_vehicle(_row(vehicles, i), step=0, title=name(i), episode_return=0.0, observation=obs[i])
+        )
     running = np.ones(episodes, dtype=bool)
     steps = 0
     while running.any():
@@ -120,7 +127,10 @@ def play_episodes(
                     step=steps,
                     action=actions[row],
                     outcome=trace.outcome,
-                    title=f"{caption}episode {row}",
+                    title=name(row),
+                    episode_return=trace.episode_return,
+                    reward_terms=info["reward_terms"][row],
+                    observation=info["final_obs"][row],
                 )
             )
         running &= info["outcome"] == int(Outcome.RUNNING)

@@ -57,6 +57,10 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         self._after_step = False
         self._steps = 0
         self._outcome = Outcome.RUNNING.label
+        # The HUD's return so far, last reward terms and shown observation.
+        self._return = 0.0
+        self._terms: list[float] | None = None
+        self._shown: Observation | None = None
         # What the last step reached, kept only across a pickle (the saved state holds the fresh episode).
         self._frozen_end: tuple[dict[str, Any], dict[str, Any]] | None = None
 
@@ -84,6 +88,7 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         self._steps = 0
         self._outcome = Outcome.RUNNING.label
         self._action[0] = 0.0
+        self._return, self._terms, self._shown = 0.0, None, obs
         info = {
             "outcome": Outcome.RUNNING.label,
             "scenario": self._sim.scenarios()[0],
@@ -108,6 +113,8 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         self._continuation = obs[0] if ended and not self._pinned else None
         terms = info["reward_terms"][0].tolist()
         self._outcome = OUTCOME_LABELS[info["outcome"][0]]
+        self._return += float(reward[0])
+        self._terms, self._shown = terms, info["final_obs"][0]
         step_info = {
             "outcome": self._outcome,
             "reward_terms": dict(zip(REWARD_TERMS, terms)),
@@ -124,7 +131,15 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make()")
             return None
-        hud = Hud.from_vehicle(self._vehicle(), step=self._steps, action=self._action[0], outcome=self._outcome)
+        hud = Hud.from_vehicle(
+            self._vehicle(),
+            step=self._steps,
+            action=self._action[0],
+            outcome=self._outcome,
+            episode_return=self._return,
+            reward_terms=self._terms,
+            observation=self._shown,
+        )
         scene = self._sim.scene(0, last_step=self._after_step) if self._frozen_end is None else self._frozen_end[0]
         return draw_scene(scene, hud=hud)
 
