@@ -50,7 +50,7 @@ def test_vector_env_matches_single_envs_with_pinned_scenarios() -> None:
     n = 4
     scenarios = pins(n)
     actions = np.random.default_rng(3).uniform(-1, 1, (STEPS, n, 2)).astype(np.float32)
-    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode="SameStep")
     singles = [gym.make(ENV_ID) for _ in range(n)]
     obs, _ = envs.reset(seed=0, options={"scenario": scenarios})
     for i, env in enumerate(singles):
@@ -71,7 +71,7 @@ def test_vector_env_matches_single_envs_with_pinned_scenarios() -> None:
 
 def test_vector_env_zero_matches_single_env_unpinned() -> None:
     actions = np.random.default_rng(4).uniform(-1, 1, (STEPS, 3, 2)).astype(np.float32)
-    envs = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode="SameStep")
     single = gym.make(ENV_ID)
     obs, _ = envs.reset(seed=21)
     s_obs, _ = single.reset(seed=21)

@@ -33,11 +33,11 @@ def test_spaces() -> None:
     assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
 
 
-def test_make_vec_is_one_batch_with_same_step_autoreset() -> None:
+def test_make_vec_is_one_batch_with_gymnasiums_next_step_autoreset() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         envs = gym.make_vec(ENV_ID, num_envs=4, vectorization_mode="vector_entry_point")
-    assert envs.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert envs.unwrapped.sim.num_envs == 4  # type: ignore[attr-defined]
     obs, _ = envs.reset(seed=0)
     assert obs.shape == (4, 98)

@@ -1,5 +1,6 @@
-"""The vector env fits gymnasium's tools: NEXT_STEP autoreset on request (the same episodes as
-SAME_STEP, one reset step apart), gymnasium's vector wrappers on top of it, and honest bounds."""
+"""The vector env fits gymnasium's tools: NEXT_STEP autoreset by default, as gymnasium's (the
+same episodes as SAME_STEP, one reset step apart), gymnasium's vector wrappers on the default
+env, and honest bounds."""
 
 from __future__ import annotations
 
@@ -71,18 +72,19 @@ def test_metadata_and_bad_mode() -> None:
     assert make(AutoresetMode.NEXT_STEP).metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
     assert make(AutoresetMode.SAME_STEP).metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
     assert gym.make_vec(ENV_ID, 2, vectorization_mode="vector_entry_point").metadata["autoreset_mode"] == (
-        AutoresetMode.SAME_STEP
+        AutoresetMode.NEXT_STEP
     )
     with pytest.raises(ValueError, match="autoreset_mode"):
         make("Disabled")
 
 
-def test_gymnasium_vector_wrappers_run_on_next_step() -> None:
+def test_gymnasium_vector_wrappers_run_on_the_default_env() -> None:
+    default = gym.make_vec(ENV_ID, num_envs=N, vectorization_mode="vector_entry_point")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         envs = vector_wrappers.DictInfoToList(
             vector_wrappers.RecordEpisodeStatistics(
-                vector_wrappers.FlattenObservation(vector_wrappers.NormalizeObservation(make(AutoresetMode.NEXT_STEP)))
+                vector_wrappers.FlattenObservation(vector_wrappers.NormalizeObservation(default))
             )
         )
         obs, infos = envs.reset(seed=0)

@@ -96,7 +96,19 @@ def test_console_scripts() -> None:
     scripts = PYPROJECT["project"]["scripts"]
     assert set(scripts) == {
         f"qcsac-{n}"
-        for n in ("train", "evaluate", "demos", "render", "rollout", "bench", "drive", "oracle", "sweep", "study")
+        for n in (
+            "train",
+            "evaluate",
+            "demos",
+            "render",
+            "rollout",
+            "bench",
+            "drive",
+            "oracle",
+            "audit",
+            "sweep",
+            "study",
+        )
     }
     for name, target in scripts.items():
         module, _, function = target.partition(":")

@@ -72,9 +72,13 @@ class BatchSim:
         pins hold through autoresets until the next ``reset``.
         """
     def step(
-        self, actions: NDArray[np.float32]
+        self, actions: NDArray[np.float32], *, active: NDArray[np.bool_] | None = None
     ) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
         """Steps every env with its row of ``actions``, (N, 2) float32 [pedal, steering-wheel rate].
+
+        With ``active`` ((N,) bool), only those envs step; the others hold still and report
+        their current observation (as obs and final_obs), reward 0 and outcome running (the
+        reset step of gymnasium's next-step autoreset).
 
         Returns obs (N, obs_size) float32 (after autoreset), reward (N,) float32,
         terminated (N,) bool, truncated (N,) bool and info with ``outcome`` (N,) int8,

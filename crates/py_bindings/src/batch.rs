@@ -194,16 +194,20 @@ impl PyBatchSim {
         Ok(obs)
     }
 
-    /// Steps every env with its row of `actions` (N, 2) float32.
+    /// Steps every env with its row of `actions` (N, 2) float32; with `active` (N,) bool,
+    /// only those envs (the others hold still and report their current observation).
     /// Returns obs, reward, terminated, truncated, info (see the stub for the layout).
+    #[pyo3(signature = (actions, *, active=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
+        active: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let n = self.sim.num_envs();
         let k = self.sim.observation_size();
         let actions = conversions::actions(actions, n)?;
+        let active = active.map(|a| conversions::mask(a, n)).transpose()?;
         let obs = PyArray2::<f32>::zeros(py, [n, k], false);
         let reward = PyArray1::<f32>::zeros(py, n, false);
         let terminated = PyArray1::<bool>::zeros(py, n, false);
@@ -226,7 +230,7 @@ impl PyBatchSim {
         self.ready()?;
         let sim = &mut self.sim;
         let result = detached(py, move || {
-            sim.step(&actions, &mut out)?;
+            sim.step_masked(&actions, active.as_deref(), &mut out)?;
             Ok(())
         });
         result.map_err(|f| self.fail(f))?;

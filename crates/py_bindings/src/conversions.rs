@@ -3,7 +3,7 @@
 //! checked with an error that names what was expected.
 
 use crate::errors::{bad_value, type_error};
-use numpy::{dtype, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use numpy::{dtype, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::{Map, Number, Value};
@@ -132,6 +132,23 @@ pub fn actions(obj: &Bound<'_, PyAny>, num_envs: usize) -> PyResult<Vec<f32>> {
         Ok(contiguous) if untyped.is_c_contiguous() => contiguous.to_vec(),
         _ => array.as_array().iter().copied().collect(),
     })
+}
+
+/// A per-env mask: a numpy bool array of shape (N,).
+pub fn mask(obj: &Bound<'_, PyAny>, num_envs: usize) -> PyResult<Vec<bool>> {
+    let expected = format!("a numpy.ndarray of bool with shape ({num_envs},)");
+    let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
+        return Err(type_error("active", &expected, obj.get_type().name()?));
+    };
+    let got = untyped.dtype();
+    if !got.is_equiv_to(&dtype::<bool>(obj.py())) {
+        return Err(type_error("active", &expected, format!("dtype {}", got.str()?)));
+    }
+    if untyped.shape() != [num_envs] {
+        return Err(bad_value("active", &format!("of shape ({num_envs},)"), format!("{:?}", untyped.shape())));
+    }
+    let array = untyped.cast::<PyArray1<bool>>()?.try_readonly().map_err(|e| bad_value("active", "readable", e))?;
+    Ok(array.as_array().iter().copied().collect())
 }
 
 /// Scenario pins for a reset: `None`, or a list with one dict (or `None`) per env.

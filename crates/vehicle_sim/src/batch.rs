@@ -179,7 +179,18 @@ impl BatchSim {
     /// Steps every env with its row of `actions` (N × 2) and writes the results.
     /// Every action is checked before any env moves: on error nothing has changed.
     pub fn step(&mut self, actions: &[f32], out: &mut StepOutputs<'_>) -> Result<()> {
+        self.step_masked(actions, None, out)
+    }
+
+    /// [`step`](Self::step) for the envs where `active[i]` (all where None); an inactive
+    /// env does not move and reports its current observation (in `obs` and `final_obs`),
+    /// reward 0, no reward terms and `Running`: gymnasium's next-step autoreset, where an
+    /// env that ended takes its reset step while the others step, is one masked step.
+    pub fn step_masked(&mut self, actions: &[f32], active: Option<&[bool]>, out: &mut StepOutputs<'_>) -> Result<()> {
         let n = self.num_envs();
+        if let Some(active) = active {
+            check_len("active", active.len(), n)?;
+        }
         let k = self.observation_size();
         check_len("actions", actions.len(), n * ACTION_SIZE)?;
         check_len("obs", out.obs.len(), n * k)?;
@@ -196,6 +207,8 @@ impl BatchSim {
         let StepOutputs { obs, reward, terminated, truncated, outcome, final_obs, reward_terms } = out;
         let rows: Vec<Row<'_>> = envs
             .iter_mut()
+            .enumerate()
+            .map(|(i, env)| (env, active.is_none_or(|a| a[i])))
             .zip(pins.iter().zip(ended.iter_mut()))
             .zip(actions.chunks(ACTION_SIZE))
             .zip(obs.chunks_mut(k).zip(final_obs.chunks_mut(k)))
@@ -203,10 +216,23 @@ impl BatchSim {
             .zip(terminated.iter_mut().zip(truncated.iter_mut()).zip(outcome.iter_mut()))
             .map(
                 |(
-                    ((((env, (pin, ended)), action), (obs, final_obs)), (terms, reward)),
+                    (((((env, active), (pin, ended)), action), (obs, final_obs)), (terms, reward)),
                     ((terminated, truncated), outcome),
                 )| {
-                    Row { env, pin, ended, action, obs, final_obs, terms, reward, terminated, truncated, outcome }
+                    Row {
+                        env,
+                        active,
+                        pin,
+                        ended,
+                        action,
+                        obs,
+                        final_obs,
+                        terms,
+                        reward,
+                        terminated,
+                        truncated,
+                        outcome,
+                    }
                 },
             )
             .collect();
@@ -241,6 +267,7 @@ impl BatchSim {
 /// One env's slice of a batch step.
 struct Row<'a> {
     env: &'a mut Env,
+    active: bool,
     pin: &'a Option<ScenarioPin>,
     ended: &'a mut Option<Env>,
     action: &'a [f32],
@@ -255,6 +282,15 @@ struct Row<'a> {
 
 impl Row<'_> {
     fn step(self) {
+        if !self.active {
+            self.obs.copy_from_slice(self.env.observation());
+            self.final_obs.copy_from_slice(self.env.observation());
+            self.terms.iter_mut().for_each(|t| *t = 0.0);
+            *self.reward = 0.0;
+            (*self.terminated, *self.truncated, *self.outcome) = (false, false, Outcome::Running as i8);
+            *self.ended = None;
+            return;
+        }
         let step = self.env.step_finite([self.action[0], self.action[1]]);
         self.final_obs.copy_from_slice(self.env.observation());
         for (t, v) in self.terms.iter_mut().zip(step.terms.as_array()) {

@@ -39,3 +39,37 @@ fn the_ending_step_reports_the_end_and_starts_the_next_episode() {
     assert_eq!(sim.last_step_env(0).unwrap().steps(), 1);
     assert!(sim.last_step_env(2).is_none());
 }
+
+#[test]
+fn a_masked_step_leaves_inactive_envs_untouched_and_steps_the_others_as_usual() {
+    // Next-step autoreset in one call: env 1 waits (its state is kept bit for bit and it
+    // reports its current observation, reward 0 and Running), env 0 and 2 step exactly as
+    // an unmasked batch steps them.
+    let mut masked = BatchSim::new(3, 4, SimConfig::default()).unwrap();
+    let mut plain = BatchSim::new(3, 4, SimConfig::default()).unwrap();
+    let k = masked.observation_size();
+    let mut obs = vec![0.0; 3 * k];
+    masked.reset(Some(4), None, &mut obs).unwrap();
+    plain.reset(Some(4), None, &mut obs).unwrap();
+    let waiting = format!("{:?}", masked.envs()[1].vehicle());
+    let before = masked.envs()[1].observation().to_vec();
+    let (mut a, mut b) = (StepBuffers::new(3, k), StepBuffers::new(3, k));
+    let actions = [0.3, -0.2, 1.0, 1.0, -0.1, 0.4];
+    for _ in 0..5 {
+        masked.step_masked(&actions, Some(&[true, false, true]), &mut a.outputs()).unwrap();
+        plain.step(&actions, &mut b.outputs()).unwrap();
+        for i in [0, 2] {
+            assert_eq!(a.obs[i * k..(i + 1) * k], b.obs[i * k..(i + 1) * k]);
+            assert_eq!(a.reward[i], b.reward[i]);
+        }
+        assert_eq!(a.obs[k..2 * k], before[..]);
+        assert_eq!(a.final_obs[k..2 * k], before[..]);
+        assert_eq!((a.reward[1], a.terminated[1], a.truncated[1]), (0.0, false, false));
+        assert_eq!(a.outcome[1], Outcome::Running as i8);
+        assert_eq!(a.reward_terms[4..8], [0.0; 4]);
+    }
+    assert_eq!(format!("{:?}", masked.envs()[1].vehicle()), waiting);
+    assert_eq!(masked.envs()[1].steps(), 0);
+    // A mask of the wrong length is refused before anything moves.
+    assert!(masked.step_masked(&actions, Some(&[true]), &mut a.outputs()).is_err());
+}

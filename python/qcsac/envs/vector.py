@@ -3,17 +3,16 @@
 Made by ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``. Two
 autoreset modes (``metadata["autoreset_mode"]``, chosen with ``autoreset_mode=``):
 
-- ``SAME_STEP`` (the default, the simulator's own): an env whose episode ended returns
-  the first observation of its next episode, with the last one in ``info["final_obs"]``
+- ``NEXT_STEP`` (the default, gymnasium's own, the one its vector wrappers —
+  ``NormalizeObservation``, ``FlattenObservation``, ``RecordEpisodeStatistics``,
+  ``DictInfoToList`` — and ``SyncVectorEnv`` use): an ended env returns the observation
+  it ended in; its next ``step`` ignores its action and returns the first observation of
+  the new episode with reward 0, ``terminated`` and ``truncated`` False and outcome
+  ``running``. The batch still steps every env at once: the waiting envs sit out one
+  masked step in Rust (``BatchSim.step(..., active=)``), with no copy of any state.
+- ``SAME_STEP`` (the simulator's own): an env whose episode ended returns the first
+  observation of its next episode, with the last one in ``info["final_obs"]``
   (gymnasium's layout: an object array, filled where ``info["_final_obs"]`` is True).
-- ``NEXT_STEP`` (what gymnasium's vector wrappers — ``NormalizeObservation``,
-  ``FlattenObservation``, ``RecordEpisodeStatistics``, ``DictInfoToList`` — and
-  ``SyncVectorEnv`` use): an ended env returns the observation it ended in; its next
-  ``step`` ignores its action and returns the first observation of the new episode with
-  reward 0, ``terminated`` and ``truncated`` False and outcome ``running``. The batch
-  still steps every env at once; an env waiting for its reset step is put back where it
-  was from the batch's saved state, which costs a state copy on the steps where some env
-  waits.
 
 ``outcome``, ``reward_terms`` and ``vehicle`` describe the step each env just took, so
 an ended env reports how and where it ended. The env pickles (and deep-copies): the
@@ -23,7 +22,6 @@ original would.
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import gymnasium as gym
@@ -56,12 +54,12 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
     ``reset(seed=s)`` starts env i's stream from (s, i). ``options={"scenario": pin}``
     pins every env's scenario, or ``{"scenario": [pin_or_None, ...]}`` one per env; pins
     hold through autoresets until the next ``reset``. Actions of shape (num_envs, 2),
-    any real dtype, are cast to float32. ``autoreset_mode`` is ``AutoresetMode.SAME_STEP``
-    (default) or ``AutoresetMode.NEXT_STEP`` (or their string values).
+    any real dtype, are cast to float32. ``autoreset_mode`` is ``AutoresetMode.NEXT_STEP``
+    (default, gymnasium's) or ``AutoresetMode.SAME_STEP`` (or their string values).
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012
-        "autoreset_mode": AutoresetMode.SAME_STEP,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
         "render_modes": ["rgb_array"],
         "render_fps": RENDER_FPS,
     }
@@ -72,7 +70,7 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         config: dict[str, Any] | None = None,
         render_mode: str | None = None,
         threads: int | None = None,
-        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
@@ -92,9 +90,8 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._last_actions = np.zeros((num_envs, self._sim.action_size), dtype=np.float32)
         self._last_outcome = np.zeros(num_envs, dtype=np.int8)
-        # NEXT_STEP: envs whose episode ended in the last step, and their next episode's first observation.
+        # NEXT_STEP: envs whose episode ended in the last step (their reset step comes next).
         self._waiting = np.zeros(num_envs, dtype=bool)
-        self._first_obs = np.zeros((num_envs, self._sim.observation_size), dtype=np.float32)
 
     @property
     def sim(self) -> BatchSim:
@@ -127,23 +124,12 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
             raise TypeError(f"actions must be a real-valued array, got dtype {array.dtype}")
         array = array.astype(np.float32, copy=False)
         waiting = np.flatnonzero(self._waiting)
-        if waiting.size:
-            saved = json.loads(self._sim.save_state())
-            fresh = self._sim.vehicle_state()
-        obs, reward, terminated, truncated, sim_info = self._sim.step(array)
+        # Envs waiting for their reset step sit this step out: they report their new
+        # episode's first observation, reward 0 and running (the simulator's masked step).
+        active = None if not waiting.size else ~self._waiting
+        obs, reward, terminated, truncated, sim_info = self._sim.step(array, active=active)
         outcome, terms = sim_info["outcome"], sim_info["reward_terms"]
         vehicle = self._sim.vehicle_state(last_step=True)
-        if waiting.size:
-            # Those envs take their reset step instead: back to where their new episode starts.
-            state = json.loads(self._sim.save_state())
-            for i in waiting:
-                state["envs"][i] = saved["envs"][i]
-            self._sim.load_state(json.dumps(state))
-            obs[waiting] = self._first_obs[waiting]
-            reward[waiting], terminated[waiting], truncated[waiting] = 0.0, False, False
-            outcome[waiting], terms[waiting] = Outcome.RUNNING, 0.0
-            for name, values in vehicle.items():
-                values[waiting] = fresh[name][waiting]
         ended = terminated | truncated
         info: dict[str, Any] = {
             "outcome": _OUTCOME_LABELS[outcome],
@@ -151,7 +137,6 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
             "vehicle": vehicle,
         }
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
-            self._first_obs[ended] = obs[ended]
             obs[ended] = sim_info["final_obs"][ended]
             self._waiting = ended
         elif ended.any():
