@@ -32,9 +32,9 @@ $(INSTALLED): pyproject.toml $(RUST_SOURCES)
 MAIN_RUN := $(RUNS)/qcsac-full-0
 run: install
 	if [ -f $(MAIN_RUN)/checkpoint.pt ]; then \
-		$(BIN)/python -m qcsac.train --resume $(MAIN_RUN) --json $(MAIN_RUN).json; \
+		$(BIN)/python -m qcsac.train --resume $(MAIN_RUN) --threads 1 --json $(MAIN_RUN).json; \
 	else \
-		$(BIN)/python -m qcsac.train --method qcsac --ablation full --seed 0 --out $(MAIN_RUN) --json $(MAIN_RUN).json; \
+		$(BIN)/python -m qcsac.train --method qcsac --ablation full --seed 0 --threads 1 --out $(MAIN_RUN) --json $(MAIN_RUN).json; \
 	fi
 	$(BIN)/python -m qcsac.evaluate $(MAIN_RUN) --episodes 500 --seed 0 --json $(MAIN_RUN)-eval.json
 
