@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from qcsac import _cache
 from qcsac.demos import builtin, load
 from qcsac.demos.__main__ import main
 
@@ -42,7 +43,7 @@ def test_cli_refuses_unknown_settings(tmp_path: Path) -> None:
 
 
 def test_builtin_set_is_made_once_and_cached(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(builtin.CACHE_ENV, str(tmp_path))
+    monkeypatch.setenv(_cache.CACHE_ENV, str(tmp_path))
     monkeypatch.setattr(builtin, "BUILTIN_EPISODES", 3)
     path = builtin.builtin_path()
     assert path.parent == tmp_path and load(path).num_episodes == 3
@@ -54,6 +55,6 @@ def test_builtin_set_is_made_once_and_cached(tmp_path: Path, monkeypatch: pytest
 
 
 def test_cache_dir_defaults_to_the_checkout(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv(builtin.CACHE_ENV, raising=False)
-    assert builtin.cache_dir().parts[-2:] == ("data", "cache") or builtin.cache_dir().name == "qcsac"
-    assert os.path.isabs(builtin.cache_dir())
+    monkeypatch.delenv(_cache.CACHE_ENV, raising=False)
+    assert _cache.cache_dir().parts[-2:] == ("data", "cache") or _cache.cache_dir().name == "qcsac"
+    assert os.path.isabs(_cache.cache_dir())

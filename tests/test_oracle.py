@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_batch, evaluation_scenarios, split_by_avoidability
 from qcsac.oracle import manoeuvres
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import (
@@ -28,6 +27,7 @@ from qcsac.oracle.labels import (
     replay,
 )
 from qcsac.oracle.rollout import roll_out
+from qcsac.scoring import EVAL_SEED_BASE, evaluation_batch, evaluation_scenarios, split_by_avoidability
 from qcsac.sim import BENCHMARK_VERSION, Outcome, config_digest, default_config
 
 EPISODES = 6

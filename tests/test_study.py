@@ -162,7 +162,7 @@ def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
 def test_returns_sum_each_first_episode_to_its_last_step() -> None:
     """play_episodes' return of env k: its rewards up to and including the step that ended
     its first episode, none after the autoreset; summed here by an independent loop."""
-    from qcsac.learn.evaluation import play_episodes
+    from qcsac.scoring import play_episodes
     from qcsac.sim import BatchSim
 
     def policy(obs: np.ndarray) -> np.ndarray:

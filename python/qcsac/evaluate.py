@@ -15,44 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
-from qcsac._io import file_digest, write_json
-from qcsac.learn.evaluation import EVAL_SEED_BASE, evaluation_scenarios, play_episodes, split_by_avoidability, summarize
-from qcsac.policy import load_policy, policy_file
-from qcsac.sim import BENCHMARK_VERSION, Outcome, config_digest, full_config
-
-
-def oracle_labels(
-    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None
-) -> tuple[Any, Path] | None:
-    """The labels to judge with and their file: from ``path`` (which must cover these
-    scenarios of this simulator), else the cached or packaged ones, else None."""
-    from qcsac.oracle.labels import check_labels, find_labels, load_labels
-
-    if path is None:
-        return find_labels(seed, episodes, config)
-    return check_labels(load_labels(path), path, episodes, seed, config), path
-
-
-def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None) -> dict[str, Any]:
-    """What makes a score comparable with another: the benchmark version, the scenarios
-    (evaluation seed, count, and the settings that draw them), the simulator's digest,
-    and the policy's file and digest."""
-    import qcsac
-
-    full = full_config(config)
-    return {
-        "benchmark": BENCHMARK_VERSION,
-        "qcsac_version": qcsac.__version__,
-        "eval_seed": seed,
-        "sim_seed": EVAL_SEED_BASE + seed,
-        "episodes": episodes,
-        "actions": "deterministic",
-        "config_digest": config_digest(full),
-        "config_overrides": config or {},
-        "scenario_settings": {"road": full["road"], "scenario": full["scenario"]},
-        "policy": str(checkpoint),
-        "policy_sha256": file_digest(policy_file(checkpoint)),
-    }
+from qcsac._io import write_json
+from qcsac.policy import load_policy
+from qcsac.scoring import evaluation_scenarios, score, test_sim_seed
+from qcsac.sim import Outcome
 
 
 def table(name: str, summary: dict[str, Any], failures: list[str]) -> str:
@@ -92,7 +58,7 @@ def record_videos(
     paths = record_episodes(
         policy,
         out,
-        seed=EVAL_SEED_BASE + seed,
+        seed=test_sim_seed(seed),
         episodes=len(picked),
         config=config,
         scenarios=[scenarios[k] for k in picked],
@@ -139,25 +105,26 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
-    summary = provenance(args.checkpoint, args.episodes, args.seed, args.config)
-    found = None if args.no_oracle else oracle_labels(args.oracle, args.episodes, args.seed, args.config)
-    if found is None and not args.no_oracle:
+    summary, outcomes = score(
+        args.checkpoint,
+        args.episodes,
+        args.seed,
+        args.config,
+        args.threads,
+        oracle=args.oracle,
+        use_oracle=not args.no_oracle,
+        policy=policy,
+    )
+    if "oracle" not in summary and not args.no_oracle:
         print(
             f"oracle: no labels of these {args.episodes} scenarios (seed {args.seed}, this config); "
             f"python -m qcsac.oracle --episodes {args.episodes} --seed {args.seed} makes them",
             file=sys.stderr,
         )
-    outcomes, returns = play_episodes(policy, args.episodes, EVAL_SEED_BASE + args.seed, args.config, args.threads)
-    summary |= summarize(outcomes, returns)
-    # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
-    summary["episode_outcomes"] = [x.label for x in outcomes]
-    summary["episode_returns"] = [round(float(r), 4) for r in returns]
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
     print(table(str(args.checkpoint), summary, failures))
-    if found is not None:
-        labels, labels_path = found
-        split = split_by_avoidability(outcomes, labels.avoidable)
-        summary["oracle"] = split | {"labels": str(labels_path), "labels_budget": labels.budget}
+    if "oracle" in summary:
+        split = summary["oracle"]
         by = split["failures"]
         print(
             f"oracle: {split['avoidable']}/{args.episodes} avoidable; success among them "

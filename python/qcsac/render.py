@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     policy = policy_from(args.policy, args.seed, args.config)
     title = Path(args.policy).name if Path(args.policy).exists() else args.policy
     if args.test_episode is not None:
-        from qcsac.learn.evaluation import evaluation_scenarios
+        from qcsac.scoring import evaluation_scenarios
 
         args.scenario = evaluation_scenarios(args.test_episode + 1, args.seed, args.config, threads=1)[-1]
         title = f"{title}  test {args.test_episode}"

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
+from qcsac._cache import cache_dir
 from qcsac.demos.dataset import DemoFormatError
 from qcsac.demos.generate import generate
 from qcsac.demos.settings import DemonstratorSettings
@@ -25,19 +25,6 @@ BUILTIN_SEED = 0
 """Seed of the built-in set."""
 DEMONSTRATOR_REVISION = 1
 """Bump when the demonstrator's code changes what it does, so cached sets are remade."""
-
-CACHE_ENV = "QCSAC_CACHE"
-"""Environment variable naming the cache folder."""
-
-
-def cache_dir() -> Path:
-    """``$QCSAC_CACHE``, else ``data/cache`` of the source checkout, else ``~/.cache/qcsac``."""
-    if os.environ.get(CACHE_ENV):
-        return Path(os.environ[CACHE_ENV])
-    checkout = Path(__file__).resolve().parents[3]
-    if (checkout / "pyproject.toml").is_file():
-        return checkout / "data" / "cache"
-    return Path.home() / ".cache" / "qcsac"
 
 
 def builtin_key() -> str:

@@ -33,7 +33,6 @@ import torch
 from qcsac._io import file_digest
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
-from qcsac.learn.evaluation import HELD_OUT_SEED_BASE, play_episodes, summarize
 from qcsac.learn.learner import Learner
 from qcsac.learn.run_log import RunLog, versions
 from qcsac.learn.sddu import initial_mean_return, offer_episode
@@ -50,6 +49,7 @@ from qcsac.run_folder import (
     warn,
     write_config,
 )
+from qcsac.scoring import held_out_sim_seed, play_episodes, summarize
 from qcsac.sim import BatchSim, Outcome, config_digest
 
 FORMAT = 2
@@ -376,7 +376,7 @@ class Trainer:
         policy = lambda obs: self.learner.act(obs, deterministic=True)  # noqa: E731
         s = self.settings
         # One simulator thread: a second would wait on the core another run holds.
-        seed = HELD_OUT_SEED_BASE + s.seed
+        seed = held_out_sim_seed(s.seed)
         return summarize(*play_episodes(policy, s.eval_episodes, seed, s.config or None, threads=1))
 
     def save(self) -> None:

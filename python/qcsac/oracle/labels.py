@@ -27,11 +27,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac._cache import cache_dir
 from qcsac._io import write_atomic
-from qcsac.demos.builtin import cache_dir
-from qcsac.learn.evaluation import evaluation_scenarios
 from qcsac.oracle import cem, manoeuvres
 from qcsac.oracle.rollout import progress_score, roll_out
+from qcsac.scoring import evaluation_scenarios
 from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, config_digest, full_config
 
 FORMAT = 1
@@ -197,8 +197,6 @@ def find_labels(
 def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides: dict[str, Any] | None) -> Labels:
     """``labels`` cut to the first ``episodes`` test scenarios of ``seed``, or a ValueError naming
     ``path`` when they are another simulator's (benchmark version or config), seed's or scenarios'."""
-    from qcsac.learn.evaluation import evaluation_scenarios
-
     if labels.config_digest != config_digest(overrides):
         raise ValueError(
             f"{path}: labels of another simulator (config digest {labels.config_digest[:16]}, "

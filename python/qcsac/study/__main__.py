@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
 from pathlib import Path
@@ -14,32 +13,20 @@ from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
 
 
 def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None) -> None:
-    """Scores the run's last policy on the test scenarios (qcsac.evaluate, with the
-    oracle's labels where cached) into its folder, noting the episodes it had trained
+    """Scores the run's last policy on the test scenarios (``qcsac.scoring.score``, with the
+    oracle's labels where they exist) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
-    from qcsac import evaluate
     from qcsac._io import write_json
+    from qcsac.scoring import score
 
     out = run_.path / score_file_name(seed, episodes)
     if out.exists() and "run_episodes" not in json.loads(out.read_text()):
         raise UsageError(f"{out} was not written by qcsac.study; move it away to score {run_.name}")
-    tmp = out.with_suffix(".tmp")
-    argv = [str(run_.path), "--episodes", str(episodes), "--seed", str(seed), "--json", str(tmp)]
-    if run_.settings.get("config"):
-        argv += ["--config", json.dumps(run_.settings["config"])]
-    if threads is not None:
-        argv += ["--threads", str(threads)]
     again = " again (it trained on since)" if out.exists() else ""
     print(f"scoring {run_.name}{again}: {run_.episodes} episodes trained, {episodes} test scenarios", file=sys.stderr)
     digest = policy_digest(run_.path)
-    # evaluate's own table goes to stderr: stdout is the study's table.
-    with contextlib.redirect_stdout(sys.stderr):
-        status = evaluate._main(argv)
-    if status != 0:
-        raise UsageError(f"scoring {run_.path} failed")
-    summary = json.loads(tmp.read_text()) | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed}
-    write_json(out, summary)
-    tmp.unlink()
+    summary, _ = score(run_.path, episodes, seed, run_.settings.get("config") or None, threads)
+    write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed})
 
 
 def parse_where(pairs: list[str]) -> dict[str, str]:

@@ -1,4 +1,9 @@
-"""Evaluation as in the paper's Table I: N random test scenarios, deterministic actions,
+"""The benchmark's scoring rules, torch-free: which scenarios a score is on, how an episode
+is played and counted, and the oracle's split (docs/benchmark.md, evaluation and the
+protocol). ``qcsac.evaluate`` and ``qcsac.study`` score through :func:`score`; training's
+held-out evaluation and the oracle use the same scenario functions.
+
+Evaluation as in the paper's Table I: N random test scenarios, deterministic actions,
 success rate and the count of each failure outcome.
 
 Seeding. The simulator's env streams hash (seed, env index). Test episode k of
@@ -13,15 +18,28 @@ avoidability oracle (``qcsac.oracle``) labels exactly the scenarios evaluated.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import BatchSim, Outcome
+from qcsac._io import file_digest
+from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, config_digest, full_config
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
+
+
+def test_sim_seed(eval_seed: int) -> int:
+    """The simulator seed of evaluation seed S's test scenarios (the one place S becomes a simulator seed)."""
+    return EVAL_SEED_BASE + eval_seed
+
+
+def held_out_sim_seed(seed: int) -> int:
+    """The simulator seed of training seed S's held-out scenarios."""
+    return HELD_OUT_SEED_BASE + seed
+
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
@@ -39,7 +57,7 @@ def evaluation_scenarios(
     episodes: int, seed: int, config: dict[str, Any] | None = None, threads: int | None = None
 ) -> list[dict[str, Any]]:
     """The scenarios of ``qcsac.evaluate``'s test episodes 0 … episodes − 1 of seed ``seed``."""
-    return evaluation_batch(episodes, EVAL_SEED_BASE + seed, config, threads)[0].scenarios()
+    return evaluation_batch(episodes, test_sim_seed(seed), config, threads)[0].scenarios()
 
 
 def play_episodes(
@@ -82,7 +100,7 @@ def evaluate(policy: Policy, episodes: int, seed: int, config: dict[str, Any] | 
     """The Table I row of ``policy`` on ``episodes`` test scenarios of evaluation seed ``seed``."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
-    return summarize(*play_episodes(policy, episodes, EVAL_SEED_BASE + seed, config))
+    return summarize(*play_episodes(policy, episodes, test_sim_seed(seed), config))
 
 
 def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_]) -> dict[str, Any]:
@@ -110,4 +128,71 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
         "success_on_not_found": int((success & ~avoidable).sum()),
         "success_among_avoidable": float((success & avoidable).sum() / n_avoidable) if n_avoidable else 0.0,
         "failures": failures,
+    }
+
+
+def score(
+    checkpoint: Path,
+    episodes: int = 500,
+    seed: int = 0,
+    config: dict[str, Any] | None = None,
+    threads: int | None = None,
+    oracle: Path | None = None,
+    use_oracle: bool = True,
+    policy: Policy | None = None,
+) -> tuple[dict[str, Any], list[Outcome]]:
+    """A policy's score on the test scenarios of evaluation seed ``seed``, as ``qcsac.evaluate``
+    writes it: what the score is of (benchmark, scenarios, simulator and policy digests),
+    Table I's counts, per-episode outcomes and returns, and the oracle's split where labels
+    of these scenarios exist (``oracle``: a label file; else the cached or packaged ones).
+    Returns the summary and the outcomes."""
+    from qcsac.policy import load_policy
+
+    policy = load_policy(checkpoint) if policy is None else policy
+    summary = provenance(checkpoint, episodes, seed, config)
+    found = oracle_labels(oracle, episodes, seed, config) if use_oracle else None
+    outcomes, returns = play_episodes(policy, episodes, test_sim_seed(seed), config, threads)
+    summary |= summarize(outcomes, returns)
+    # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
+    summary["episode_outcomes"] = [x.label for x in outcomes]
+    summary["episode_returns"] = [round(float(r), 4) for r in returns]
+    if found is not None:
+        labels, labels_path = found
+        split = split_by_avoidability(outcomes, labels.avoidable)
+        summary["oracle"] = split | {"labels": str(labels_path), "labels_budget": labels.budget}
+    return summary, outcomes
+
+
+def oracle_labels(
+    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None
+) -> tuple[Any, Path] | None:
+    """The labels to judge with and their file: from ``path`` (which must cover these
+    scenarios of this simulator), else the cached or packaged ones, else None."""
+    from qcsac.oracle.labels import check_labels, find_labels, load_labels
+
+    if path is None:
+        return find_labels(seed, episodes, config)
+    return check_labels(load_labels(path), path, episodes, seed, config), path
+
+
+def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None) -> dict[str, Any]:
+    """What makes a score comparable with another: the benchmark version, the scenarios
+    (evaluation seed, count, and the settings that draw them), the simulator's digest,
+    and the policy's file and digest."""
+    import qcsac
+    from qcsac.policy import policy_file
+
+    full = full_config(config)
+    return {
+        "benchmark": BENCHMARK_VERSION,
+        "qcsac_version": qcsac.__version__,
+        "eval_seed": seed,
+        "sim_seed": test_sim_seed(seed),
+        "episodes": episodes,
+        "actions": "deterministic",
+        "config_digest": config_digest(full),
+        "config_overrides": config or {},
+        "scenario_settings": {"road": full["road"], "scenario": full["scenario"]},
+        "policy": str(checkpoint),
+        "policy_sha256": file_digest(policy_file(checkpoint)),
     }
