@@ -1,6 +1,7 @@
 # The project's one entry point, for people (README) and CI (.ci/run) alike.
 #   make run     install everything, then the main job (train QC-SAC, evaluate it)
 #   make test    every check: Rust format, clippy, cargo test; Python lint, types, stub, pytest
+#   make test-fast  the Python tests without those marked slow, for the edit loop
 #   make bench   Rust and Python throughput, side by side
 SHELL := bash
 .SHELLFLAGS := -euo pipefail -c
@@ -14,7 +15,7 @@ export PYO3_PYTHON := $(abspath $(BIN)/python)
 INSTALLED := $(VENV)/.qcsac-installed
 RUST_SOURCES := Cargo.toml Cargo.lock $(shell find crates -name '*.rs' -o -name Cargo.toml)
 
-.PHONY: install run test lint test-rust test-python bench clean
+.PHONY: install run test test-fast lint test-rust test-python bench clean
 
 install: $(INSTALLED)
 
@@ -53,6 +54,10 @@ test-python: install
 	$(BIN)/python -m pytest
 
 test: lint test-rust test-python
+
+# The edit loop: the Python tests without the slow ones (make test runs everything).
+test-fast: install
+	$(BIN)/python -m pytest -m "not slow" -x -q
 
 bench: install
 	mkdir -p $(RUNS)

@@ -11,6 +11,7 @@ import pytest
 from qcsac.demos import BUILTIN_EPISODES, BUILTIN_SEED, generate
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [BUILTIN_SEED, 1])
 def test_two_hundred_episodes_are_within_both_ranges(seed: int) -> None:
     data = generate(BUILTIN_EPISODES, seed)

@@ -42,6 +42,7 @@ def press_space_and_hold(held: int) -> Callable[[int], None]:
     return hook
 
 
+@pytest.mark.slow
 def test_keyboard_episodes_are_recorded(tmp_path: Path) -> None:
     record = tmp_path / "mine.npz"
     data = run(
@@ -63,6 +64,7 @@ def test_keyboard_episodes_are_recorded(tmp_path: Path) -> None:
     assert loaded.observations.shape[1] == 98
 
 
+@pytest.mark.slow
 def test_recording_appends_and_drops_unfinished_episodes(tmp_path: Path) -> None:
     record = tmp_path / "mine.npz"
     run(record, KeyboardControls(), seed=1, episodes=1, realtime=False, tick_hook=press_space_and_hold(pygame.K_LEFT))

@@ -161,6 +161,7 @@ def test_bcsac_actor_loss_adds_minus_lambda_log_prob(monkeypatch: pytest.MonkeyP
     assert (losses[0.5][0] - losses[0.0][0]).item() == pytest.approx(-0.5 * losses[0.5][1].item(), rel=1e-5)
 
 
+@pytest.mark.slow
 def test_bc_fits_a_known_linear_map() -> None:
     torch.manual_seed(0)
     w = torch.tensor([[0.8, -0.3], [0.2, 0.5], [-0.6, 0.1]])

@@ -9,6 +9,7 @@ x₀ ~ U(−1.5, 1.5). A random policy scores about −25 per episode, the optim
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from qcsac.learn.learner import Learner
@@ -28,6 +29,7 @@ def episode_return(learner: Learner, x0: np.ndarray) -> float:
     return float(total.mean())
 
 
+@pytest.mark.slow
 def test_sac_learns_to_reach_the_origin() -> None:
     # One intra-op thread: the same floating-point sums (and so the same run) on any machine.
     threads = torch.get_num_threads()

@@ -123,6 +123,7 @@ def run(out: Path, demo_file: Path, episodes: int, resume: bool = False) -> None
     trainer.run(progress=False)
 
 
+@pytest.mark.slow
 def test_a_bf16_run_is_recorded_and_resumes_exactly(demo_file: Path, tmp_path: Path) -> None:
     import json
 

@@ -132,6 +132,7 @@ def _run(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
     env = {"QCSAC_CACHE": str(tmp_path / "cache")}
 
@@ -194,6 +195,7 @@ def _labels(tmp_path: Path) -> list[dict[str, bool]]:
     return [{"avoidable": x["avoidable"]} for x in json.loads((tmp_path / "l.json").read_text())["labels"]]
 
 
+@pytest.mark.slow
 def test_the_default_test_sets_labels_ship_with_the_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # An empty cache: evaluate still finds the packaged labels of seed 0, for any count up to 500.
     monkeypatch.setenv("QCSAC_CACHE", str(tmp_path))
@@ -218,6 +220,7 @@ def test_the_default_test_sets_labels_ship_with_the_package(tmp_path: Path, monk
     assert e["oracle"]["labels"].endswith(".json.gz")
 
 
+@pytest.mark.slow
 def test_evaluate_videos_show_the_evaluated_episodes(tmp_path: Path) -> None:
     policy = POLICY
     out, videos = tmp_path / "eval.json", tmp_path / "videos"

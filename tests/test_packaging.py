@@ -31,6 +31,7 @@ sys.meta_path.insert(0, Refuse())
 """
 
 
+@pytest.mark.slow
 def test_env_runs_without_torch(tmp_path: Path) -> None:
     script = (
         BLOCK_TORCH

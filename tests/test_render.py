@@ -136,6 +136,7 @@ def test_record_episode_writes_a_gif(tmp_path: Path) -> None:
         assert gif.n_frames == episode.steps + 1
 
 
+@pytest.mark.slow
 def test_record_episode_writes_an_mp4(tmp_path: Path) -> None:
     pytest.importorskip("imageio_ffmpeg")
     episode = record_episode(zero_policy, tmp_path / "zero.mp4", seed=0, scenario={"kick_impulse": 1500.0})
@@ -245,6 +246,7 @@ def test_fixed_camera_holds_still_while_the_car_moves() -> None:
     assert following == pytest.approx(View().behind * View().pixels_per_metre, abs=8.0)
 
 
+@pytest.mark.slow
 def test_render_test_episode_plays_evaluates_scenario(tmp_path: Path) -> None:
     # `render --test-episode K` drives evaluate's test episode K: with a deterministic
     # policy the same outcome and return as evaluate's episode K; `--episodes 3` without

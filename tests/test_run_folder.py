@@ -119,6 +119,7 @@ def scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
     return [(e.step, e.value) for e in acc.Scalars(tag)]
 
 
+@pytest.mark.slow
 def test_corrupt_checkpoint_falls_back_stale_files_go_and_tensorboard_is_cut_back(
     demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -144,6 +145,7 @@ def test_corrupt_checkpoint_falls_back_stale_files_go_and_tensorboard_is_cut_bac
 CHECKPOINT_NAME = "checkpoint.pt"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_writes_a_checkpoint_and_exits_130(sig: signal.Signals, demo_file: Path, tmp_path: Path) -> None:

@@ -134,6 +134,7 @@ def test_still_training_and_foreign_files_are_not_scored(tmp_path: Path, capsys:
     assert json.loads(users.read_text()) == {"episodes": 50, "success": 1}, "left as it was"
 
 
+@pytest.mark.slow
 def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
     tiny = ["--hidden", "16", "--batch-size", "32", "--demo-batch-size", "32", "--learning-starts", "32",
             "--buffer-size", "2000", "--eval-every", "1", "--eval-episodes", "4", "--episodes", "2"]  # fmt: skip
@@ -232,6 +233,7 @@ def study_run(root: Path, method: str, seed: int, success: int, **settings: obje
     return run
 
 
+@pytest.mark.slow
 def test_the_report_is_table_one_and_fig_7_the_same_every_time(tmp_path: Path) -> None:
     root = tmp_path / "runs"
     for seed, success in enumerate((10, 20, 30, 40, 45)):

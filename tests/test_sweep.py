@@ -193,6 +193,7 @@ def test_metrics_reader_follows_appends_and_rewrites(tmp_path: Path) -> None:
 # A real sweep ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_local_sweep_finishes_every_run(local_sweep: tuple[Path, int, dict[str, Any]]) -> None:
     root, status, summary = local_sweep
     assert status == 0
@@ -221,6 +222,7 @@ def test_rerun_skips_finished_runs(local_sweep: tuple[Path, int, dict[str, Any]]
     assert {p: p.read_text() for p in root.glob(f"*/{run_folder.LOG}")} == logs, "no train was started"
 
 
+@pytest.mark.slow
 def test_raising_the_target_resumes_runs_from_their_checkpoints(
     local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path
 ) -> None:
@@ -236,6 +238,7 @@ def test_raising_the_target_resumes_runs_from_their_checkpoints(
     assert [r["episode"] for r in json.loads((root / S0 / "config.json").read_text())["resumes"]] == [2]
 
 
+@pytest.mark.slow
 def test_a_broken_run_is_reported_while_the_other_finishes(tmp_path: Path) -> None:
     (tmp_path / "runs.toml").write_text(
         '[[run]]\nmethod = "sac"\nseed = 2\nname = "sac-ok"\n\n'
@@ -251,6 +254,7 @@ def test_a_broken_run_is_reported_while_the_other_finishes(tmp_path: Path) -> No
     assert summary["totals"]["broken"] == 1 and summary["totals"]["finished"] == 1
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp_path: Path) -> None:
     root = tmp_path / "sweep"
     argv = ["--root", str(root), "--methods", "sac", "--json", str(tmp_path / "stopped.json"), "--progress-every", "0"]
@@ -304,6 +308,7 @@ def test_progress_view_has_a_line_per_run_and_totals(local_sweep: tuple[Path, in
 # The Ray backend ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_local_backends_results(
     local_sweep: tuple[Path, int, dict[str, Any]], tmp_path: Path
 ) -> None:
@@ -322,6 +327,7 @@ def test_ray_backend_gives_the_local_backends_results(
         assert run["held_out"] == by_name(local_summary)[name]["held_out"]
 
 
+@pytest.mark.slow
 def test_a_finished_run_without_its_checkpoints_is_never_retrained(tmp_path: Path) -> None:
     # A finished run whose checkpoints were deleted (they are large) and whose target is
     # raised cannot be extended; the sweep leaves it as it is and says why, never --force.

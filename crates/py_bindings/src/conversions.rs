@@ -107,24 +107,34 @@ pub fn entropy_seed(py: Python<'_>) -> PyResult<u64> {
     Ok(u64::from_le_bytes(bytes.try_into().expect("os.urandom(8) returns 8 bytes")))
 }
 
+/// `obj` as a numpy array of element type `T` (named `type_name` in messages) and exactly
+/// `shape`, or the TypeError / ValueError that names `name` and what was expected.
+fn typed_array<'a, 'py, T: numpy::Element>(
+    obj: &'a Bound<'py, PyAny>,
+    name: &str,
+    type_name: &str,
+    shape: &[usize],
+) -> PyResult<&'a Bound<'py, PyUntypedArray>> {
+    let dims = shape.iter().map(usize::to_string).collect::<Vec<_>>().join(", ");
+    let shape_text = if shape.len() == 1 { format!("({dims},)") } else { format!("({dims})") };
+    let expected = format!("a numpy.ndarray of {type_name} with shape {shape_text}");
+    let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
+        return Err(type_error(name, &expected, obj.get_type().name()?));
+    };
+    let got = untyped.dtype();
+    if !got.is_equiv_to(&dtype::<T>(obj.py())) {
+        return Err(type_error(name, &expected, format!("dtype {}", got.str()?)));
+    }
+    if untyped.shape() != shape {
+        return Err(bad_value(name, &format!("of shape {shape_text}"), format!("{:?}", untyped.shape())));
+    }
+    Ok(untyped)
+}
+
 /// The actions of a step: a float32 array of shape (`num_envs`, 2), any strides,
 /// copied so that Rust works on memory no Python thread can change meanwhile.
 pub fn actions(obj: &Bound<'_, PyAny>, num_envs: usize) -> PyResult<Vec<f32>> {
-    let expected = format!("a numpy.ndarray of float32 with shape ({num_envs}, {ACTION_SIZE})");
-    let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
-        return Err(type_error("actions", &expected, obj.get_type().name()?));
-    };
-    let got = untyped.dtype();
-    if !got.is_equiv_to(&dtype::<f32>(obj.py())) {
-        return Err(type_error("actions", &expected, format!("dtype {}", got.str()?)));
-    }
-    if untyped.shape() != [num_envs, ACTION_SIZE] {
-        return Err(bad_value(
-            "actions",
-            &format!("of shape ({num_envs}, {ACTION_SIZE})"),
-            format!("{:?}", untyped.shape()),
-        ));
-    }
+    let untyped = typed_array::<f32>(obj, "actions", "float32", &[num_envs, ACTION_SIZE])?;
     let array = untyped.cast::<PyArray2<f32>>()?.try_readonly().map_err(|e| bad_value("actions", "readable", e))?;
     // `as_slice` also accepts Fortran order, whose memory is column-major: only a
     // C-contiguous array can be copied as it lies.
@@ -134,19 +144,9 @@ pub fn actions(obj: &Bound<'_, PyAny>, num_envs: usize) -> PyResult<Vec<f32>> {
     })
 }
 
-/// A per-env mask: a numpy bool array of shape (N,).
+/// A per-env mask: a numpy bool array of shape (`num_envs`,).
 pub fn mask(obj: &Bound<'_, PyAny>, num_envs: usize) -> PyResult<Vec<bool>> {
-    let expected = format!("a numpy.ndarray of bool with shape ({num_envs},)");
-    let Ok(untyped) = obj.cast::<PyUntypedArray>() else {
-        return Err(type_error("active", &expected, obj.get_type().name()?));
-    };
-    let got = untyped.dtype();
-    if !got.is_equiv_to(&dtype::<bool>(obj.py())) {
-        return Err(type_error("active", &expected, format!("dtype {}", got.str()?)));
-    }
-    if untyped.shape() != [num_envs] {
-        return Err(bad_value("active", &format!("of shape ({num_envs},)"), format!("{:?}", untyped.shape())));
-    }
+    let untyped = typed_array::<bool>(obj, "active", "bool", &[num_envs])?;
     let array = untyped.cast::<PyArray1<bool>>()?.try_readonly().map_err(|e| bad_value("active", "readable", e))?;
     Ok(array.as_array().iter().copied().collect())
 }

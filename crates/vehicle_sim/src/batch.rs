@@ -208,7 +208,7 @@ impl BatchSim {
         let rows: Vec<Row<'_>> = envs
             .iter_mut()
             .enumerate()
-            .map(|(i, env)| (env, active.is_none_or(|a| a[i])))
+            .map(|(i, env)| (env, active.map_or(true, |a| a[i])))
             .zip(pins.iter().zip(ended.iter_mut()))
             .zip(actions.chunks(ACTION_SIZE))
             .zip(obs.chunks_mut(k).zip(final_obs.chunks_mut(k)))
