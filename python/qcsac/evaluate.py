@@ -16,6 +16,7 @@ from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
 from qcsac._io import write_json
+from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy
 from qcsac.scoring import evaluation_scenarios, score, test_sim_seed
 from qcsac.sim import Outcome
@@ -105,15 +106,9 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
+    labels = None if args.no_oracle else labels_for(args.oracle, args.episodes, args.seed, args.config)
     summary, outcomes = score(
-        args.checkpoint,
-        args.episodes,
-        args.seed,
-        args.config,
-        args.threads,
-        oracle=args.oracle,
-        use_oracle=not args.no_oracle,
-        policy=policy,
+        args.checkpoint, args.episodes, args.seed, args.config, args.threads, labels=labels, policy=policy
     )
     if "oracle" not in summary and not args.no_oracle:
         print(

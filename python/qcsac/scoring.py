@@ -137,42 +137,28 @@ def score(
     seed: int = 0,
     config: dict[str, Any] | None = None,
     threads: int | None = None,
-    oracle: Path | None = None,
-    use_oracle: bool = True,
+    labels: tuple[Any, Path] | None = None,
     policy: Policy | None = None,
 ) -> tuple[dict[str, Any], list[Outcome]]:
     """A policy's score on the test scenarios of evaluation seed ``seed``, as ``qcsac.evaluate``
     writes it: what the score is of (benchmark, scenarios, simulator and policy digests),
-    Table I's counts, per-episode outcomes and returns, and the oracle's split where labels
-    of these scenarios exist (``oracle``: a label file; else the cached or packaged ones).
-    Returns the summary and the outcomes."""
+    Table I's counts, per-episode outcomes and returns, and the oracle's split where
+    ``labels`` (the oracle's labels of these scenarios and their file,
+    ``qcsac.oracle.labels.labels_for``) are given. Returns the summary and the outcomes."""
     from qcsac.policy import load_policy
 
     policy = load_policy(checkpoint) if policy is None else policy
     summary = provenance(checkpoint, episodes, seed, config)
-    found = oracle_labels(oracle, episodes, seed, config) if use_oracle else None
     outcomes, returns = play_episodes(policy, episodes, test_sim_seed(seed), config, threads)
     summary |= summarize(outcomes, returns)
     # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
     summary["episode_outcomes"] = [x.label for x in outcomes]
     summary["episode_returns"] = [round(float(r), 4) for r in returns]
-    if found is not None:
-        labels, labels_path = found
-        split = split_by_avoidability(outcomes, labels.avoidable)
-        summary["oracle"] = split | {"labels": str(labels_path), "labels_budget": labels.budget}
+    if labels is not None:
+        found, labels_path = labels
+        split = split_by_avoidability(outcomes, found.avoidable)
+        summary["oracle"] = split | {"labels": str(labels_path), "labels_budget": found.budget}
     return summary, outcomes
-
-
-def oracle_labels(
-    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None
-) -> tuple[Any, Path] | None:
-    """The labels to judge with and their file: from ``path`` (which must cover these
-    scenarios of this simulator), else the cached or packaged ones, else None."""
-    from qcsac.oracle.labels import check_labels, find_labels, load_labels
-
-    if path is None:
-        return find_labels(seed, episodes, config)
-    return check_labels(load_labels(path), path, episodes, seed, config), path
 
 
 def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None) -> dict[str, Any]:

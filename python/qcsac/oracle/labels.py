@@ -213,6 +213,14 @@ def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides
     return cut
 
 
+def labels_for(path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None) -> tuple[Any, Path] | None:
+    """The labels to judge with and their file: from ``path`` (which must cover these
+    scenarios of this simulator), else the cached or packaged ones, else None."""
+    if path is None:
+        return find_labels(seed, episodes, config)
+    return check_labels(load_labels(path), path, episodes, seed, config), path
+
+
 def _obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
     s = config["scenario"]
     far = [max((o["distance"] for o in sc["obstacles"]), default=-np.inf) for sc in scenarios]

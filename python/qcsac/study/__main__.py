@@ -17,6 +17,7 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     oracle's labels where they exist) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
     from qcsac._io import write_json
+    from qcsac.oracle.labels import labels_for
     from qcsac.scoring import score
 
     out = run_.path / score_file_name(seed, episodes)
@@ -25,7 +26,8 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     again = " again (it trained on since)" if out.exists() else ""
     print(f"scoring {run_.name}{again}: {run_.episodes} episodes trained, {episodes} test scenarios", file=sys.stderr)
     digest = policy_digest(run_.path)
-    summary, _ = score(run_.path, episodes, seed, run_.settings.get("config") or None, threads)
+    config = run_.settings.get("config") or None
+    summary, _ = score(run_.path, episodes, seed, config, threads, labels=labels_for(None, episodes, seed, config))
     write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed})
 
 
