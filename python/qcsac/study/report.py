@@ -239,8 +239,8 @@ def figure(key: str, groups: dict[str, list[RunRecord]], out: Path) -> bool:
                     colour,
                     name,
                 )
-            sizes = [np.array([e.demo_episodes for e in r.training], dtype=float) for r in runs]
-            if any(s.size and s.max() > 0 for s in sizes):
+            if all(r.settings.get("resolved", {}).get("sddu") for r in runs):
+                sizes = [np.array([e.demo_episodes for e in r.training], dtype=float) for r in runs]
                 _band(demos, xs, sizes, colour, name)
         ret.set(
             xlabel="training episode",
@@ -270,8 +270,11 @@ def _interval_panel(ax: Any, present: dict[str, list[RunRecord]], colours: list[
     }
     scored = {k: v for k, v in scored.items() if len(v) >= 2}
     ax.set(title="final test success: IQM and mean, 95% bootstrap CI over runs", xlabel="test success [%]")
+    ax.set_xlim(0, 100)
     if not scored:
-        ax.text(0.5, 0.5, "no scored runs yet", ha="center", va="center", transform=ax.transAxes)
+        ax.set_yticks([])
+        ax.text(0.5, 0.5, "fewer than two scored runs\nin every configuration so far", ha="center", va="center",
+                transform=ax.transAxes)  # fmt: skip
         return
     point, interval = interval_estimates(
         scored, lambda x: np.array([rl_metrics.aggregate_iqm(x), rl_metrics.aggregate_mean(x)])
