@@ -231,3 +231,15 @@ def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
         train_main(["--help"])
     text = capsys.readouterr().out
     assert ":data:" not in text and "``" not in text and "--threads" in text
+
+
+def test_evaluate_takes_a_run_folder_its_policy_and_its_checkpoint(demo_file: Path, tmp_path: Path) -> None:
+    # A training checkpoint is a zip file too: it must not be taken for an SB3 model.
+    out = tmp_path / "run"
+    assert train_main(["--episodes", "2", "--demos", str(demo_file), "--out", str(out), *TINY]) == 0
+    scores = []
+    for target in (out, out / "policy.pt", out / "checkpoint.pt"):
+        summary = tmp_path / f"{target.name}.json"
+        assert evaluate_main([str(target), "--episodes", "3", "--no-oracle", "--json", str(summary)]) == 0
+        scores.append(json.loads(summary.read_text())["episode_outcomes"])
+    assert scores[0] == scores[1] == scores[2]
