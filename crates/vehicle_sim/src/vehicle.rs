@@ -10,9 +10,8 @@
 
 use crate::aero::AeroParams;
 use crate::chassis::{ChassisParams, WHEELS};
-use crate::fastmath::SinCosMemo;
+use crate::fastmath::{atan4, SinCosMemo};
 use crate::powertrain::{wheel_torques, PowertrainParams};
-use crate::simd::atan4;
 use crate::steering::SteeringParams;
 use crate::tire::{combined_forces, TireForce, TireParams};
 use crate::wheel::{advance_spin, WheelParams, WheelTorques};

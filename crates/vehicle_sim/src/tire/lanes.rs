@@ -17,6 +17,22 @@ use crate::fastmath::{atan_lanes, sin_cos_lanes};
 use crate::simd::Lanes;
 use crate::tire::{TireForce, TireParams};
 
+/// The four tires' forces in AVX2 lanes.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn tire_forces_avx2(
+    p: &TireParams,
+    kappa: &[f64; 4],
+    alpha: &[f64; 4],
+    fz: &[f64; 4],
+    mu_road: f64,
+) -> [TireForce; 4] {
+    tire_forces::<crate::simd::x86::Avx2x8>(p, kappa, alpha, fz, mu_road)
+}
+
 /// Magic Formula core (y, dy/dx) per lane, as the reference's `magic`.
 #[inline(always)]
 fn magic<V: Lanes>(b: V, c: V, d: V, e: V, x: V) -> (V, V) {

@@ -18,6 +18,10 @@
 //! slip (α ≳ 25° with small κ), which would make a sliding tire push with the slip and
 //! add energy to the car.
 
+// The lane code is written for any architecture; only x86-64 runs it so far.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+mod lanes;
+
 use crate::fastmath::{atan, sin_cos};
 use crate::simd::{detected_simd_level, simd_level, SimdLevel};
 use serde::{Deserialize, Serialize};
@@ -261,7 +265,7 @@ fn forces_at(
     match level {
         // SAFETY: the caller checked that the CPU supports `level`.
         #[cfg(target_arch = "x86_64")]
-        SimdLevel::Avx2 => unsafe { crate::simd::x86::tire_forces_avx2(p, kappa, alpha, fz, mu_road) },
+        SimdLevel::Avx2 => unsafe { lanes::tire_forces_avx2(p, kappa, alpha, fz, mu_road) },
         _ => combined_forces_scalar(p, kappa, alpha, fz, mu_road),
     }
 }
