@@ -267,3 +267,19 @@ def test_resume_drops_a_torn_eval_line_and_rewrites_atomically(
     rows_ = [json.loads(line) for line in evals.read_text().splitlines()]
     assert [r["episode"] for r in rows_] == [1, 2, 3]
     assert not list(out.glob(".*.tmp"))
+
+
+def test_the_status_rate_is_windowed_not_cumulative() -> None:
+    # 1,000 steps/s for a minute before learning starts, then 20 steps/s: the rate the
+    # status line shows follows the last 30 s, not the run's average since the start.
+    from qcsac.learn.trainer import Rate
+
+    rate, t, steps = Rate(), 0.0, 0
+    for _ in range(60):
+        t, steps = t + 1.0, steps + 1000
+        rate.add(t, steps)
+    assert rate.fps == pytest.approx(1000.0)
+    for _ in range(60):
+        t, steps = t + 1.0, steps + 20
+        fps = rate.add(t, steps)
+    assert fps == pytest.approx(20.0) and 29.0 <= rate.window_s <= 31.0
