@@ -42,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 from qcsac import ENV_ID
+from qcsac._io import write_json
 from qcsac.sim import ACTION_SIZE, BatchSim
 
 BATCH_SIZES = (1, 64, 256, 1024)
@@ -338,8 +339,7 @@ def main(argv: list[str] | None = None) -> None:
                 print(json.dumps(row))
         print(json.dumps(summary["machine"]))
         if args.json:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(summary, indent=2) + "\n")
+            write_json(args.json, summary)
         return
     cores = os.cpu_count() or 1
     threads = args.threads or sorted({1, cores})
@@ -347,8 +347,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.compare:
         compare(summary, args.compare)
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.json, summary)
 
 
 if __name__ == "__main__":

@@ -10,13 +10,13 @@ records one episode of each driver.
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from qcsac._io import write_json
 from qcsac.policies import POLICY_NAMES, Policy, named_policy
 from qcsac.render import record_episode
 from qcsac.sim import BatchSim, Outcome
@@ -91,8 +91,7 @@ def main(argv: list[str] | None = None) -> None:
     tables = {name: run_policy(named_policy(name, args.seed), args.episodes, args.seed) for name in POLICY_NAMES}
     print(format_tables(tables))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({n: asdict(t) for n, t in tables.items()}, indent=2) + "\n")
+        write_json(args.json, {n: asdict(t) for n, t in tables.items()})
     if args.gif_dir:
         for name in POLICY_NAMES:
             episode = record_episode(named_policy(name, args.seed), args.gif_dir / f"{name}.gif", seed=args.seed)

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from qcsac._io import write_json
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import PRECISIONS, TrainSettings
 from qcsac.learn.transitions import Batch
@@ -265,8 +266,7 @@ def main(argv: list[str] | None = None) -> None:
     if "machine" in summary:
         print(json.dumps(summary["machine"]))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.json, summary)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, run
+from qcsac._io import write_json
 from qcsac.extras import require
 
 PROG = "python -m qcsac.learn.sb3_sac"
@@ -101,7 +102,7 @@ def _main(argv: list[str] | None = None) -> int:
     if args.out.exists():
         raise UsageError(f"--out {args.out} exists; results are never written over")
     summary = train(args.episodes, args.seed, args.hidden, args.out, args.threads)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_json(args.out / "summary.json", summary)
     print(json.dumps(summary))
     return 0
 

@@ -8,11 +8,11 @@ reused unless ``--recompute``.
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from qcsac._cli import Parser, json_object, run
+from qcsac._io import write_json
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import label_test_scenarios, stderr_progress
 from qcsac.sim import full_config
@@ -63,7 +63,7 @@ def _main(argv: list[str] | None = None) -> int:
     if args.out is not None:
         labels.save(args.out)
     if args.json is not None:
-        args.json.write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.json, summary)
     return 0
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, run
+from qcsac._io import write_json
 from qcsac.study.records import RunRecord, load_runs, policy_digest, score_file_name
 from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
 
@@ -16,7 +17,6 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     """Scores the run's last policy on the test scenarios (``qcsac.scoring.score``, with the
     oracle's labels where they exist) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
-    from qcsac._io import write_json
     from qcsac.oracle.labels import labels_for
     from qcsac.scoring import score
 
@@ -176,8 +176,7 @@ def _main(argv: list[str] | None = None) -> int:
             "test_episodes": episodes,
             "groups": [s.to_dict() for s in summaries],
         }
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        write_json(args.json, report)
     return 0
 
 

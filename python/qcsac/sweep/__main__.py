@@ -8,7 +8,6 @@ python -m qcsac.sweep --root /shared/runs --seeds 0 1 2 3 --backend ray --addres
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shlex
 import signal
@@ -21,6 +20,7 @@ from pathlib import Path
 from types import FrameType
 
 from qcsac._cli import INTERRUPTED, Parser, UsageError, run
+from qcsac._io import write_json
 from qcsac.learn.settings import ABLATIONS, METHODS
 from qcsac.sweep import grid, report, rundir
 from qcsac.sweep.grid import RunSpec
@@ -138,8 +138,7 @@ def _main(argv: list[str] | None = None) -> int:
     ordered = [results[s.name] for s in specs]
     out = report.summary(specs, ordered, args.backend, args.root.resolve(), time.perf_counter() - start)
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2) + "\n")
+        write_json(args.json, out)
     if interrupted:
         return INTERRUPTED
     return BROKEN if out["totals"]["finished"] < len(specs) else 0
