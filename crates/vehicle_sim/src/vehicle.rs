@@ -164,49 +164,54 @@ impl VehicleState {
         memo: &mut SubstepMemo,
     ) -> SubstepForces {
         let c = &p.chassis;
-        let radius = p.wheel.radius;
+        // 1. The steering wheel turns; the body velocity in the car's frame.
         self.steer_wheel_angle = p.steering.advance(self.steer_wheel_angle, input.steer_rate, dt);
-        let (sin_d, cos_d) = memo.steer.sin_cos(p.steering.road_wheel_angle(self.steer_wheel_angle));
+        let road_wheel = memo.steer.sin_cos(p.steering.road_wheel_angle(self.steer_wheel_angle));
         let (sin_y, cos_y) = memo.yaw.sin_cos(self.yaw);
-        let u = cos_y * self.vx + sin_y * self.vy;
-        let v = -sin_y * self.vx + cos_y * self.vy;
-        let r = self.yaw_rate;
-
+        let (u, v) = (cos_y * self.vx + sin_y * self.vy, -sin_y * self.vx + cos_y * self.vy);
+        // 2. Loads, wheel torques and the four tires' slips; 3. their forces.
         let loads = c.wheel_loads(self.a_long, self.a_lat);
-        let torques = wheel_torques(&p.powertrain, input.pedal, &self.wheel_speed, &loads, radius);
-        // Slips of the four tires (wheel frame: u along the heading, w to its left).
-        let mut kappa = [0.0; 4];
-        let mut tan_alpha = [0.0; 4];
-        let mut steer = [(0.0, 1.0); 4];
+        let torques = wheel_torques(&p.powertrain, input.pedal, &self.wheel_speed, &loads, p.wheel.radius);
+        let slips = self.tire_slips(p, u, v, road_wheel);
+        let tires = combined_forces(&p.tire, &slips.kappa, &atan4(&slips.tan_alpha), &loads, mu);
+        // 4. The forces on the body (tires, kick plate, drag); 5. the body moves.
+        let (fx, fy, mz) = body_forces(p, &tires, &slips.steer, rear_lateral_force, (sin_y, cos_y), (u, v));
+        self.integrate_body(c, (fx, fy, mz), (sin_y, cos_y), dt);
+        // 6. The wheels spin up or down against the new body velocity.
+        self.advance_wheels(p, memo, &slips, &tires, &torques, dt);
+        self.settle_at_rest(p, &torques);
+        SubstepForces { loads, tires }
+    }
+
+    /// Longitudinal slip κ, tan of the slip angle and the steer (sin, cos) of each tire, in
+    /// the wheel frame (u along the wheel's heading, w to its left) at body velocity (u, v).
+    #[inline(always)]
+    fn tire_slips(&self, p: &VehicleParams, u: f64, v: f64, (sin_d, cos_d): (f64, f64)) -> Slips {
+        let c = &p.chassis;
+        let r = self.yaw_rate;
+        let mut slips = Slips { kappa: [0.0; 4], tan_alpha: [0.0; 4], steer: [(0.0, 1.0); 4] };
         for (i, wheel) in WHEELS.iter().enumerate() {
             let (px, py) = c.wheel_position(*wheel);
             let (s, co) = if wheel.is_front() { (sin_d, cos_d) } else { (0.0, 1.0) };
             let (cu, cv) = (u - r * py, v + r * px);
             let (wu, wv) = (co * cu + s * cv, co * cv - s * cu);
             let inv = 1.0 / wu.abs().max(p.slip.speed_floor);
-            kappa[i] = (radius * self.wheel_speed[i] - wu) * inv;
-            tan_alpha[i] = wv * inv;
-            steer[i] = (s, co);
+            slips.kappa[i] = (p.wheel.radius * self.wheel_speed[i] - wu) * inv;
+            slips.tan_alpha[i] = wv * inv;
+            slips.steer[i] = (s, co);
         }
-        let alpha = atan4(&tan_alpha);
-        let tires = combined_forces(&p.tire, &kappa, &alpha, &loads, mu);
-        let (mut fx, mut fy, mut mz) = (0.0, 0.0, 0.0);
-        for (i, wheel) in WHEELS.iter().enumerate() {
-            let (px, py) = c.wheel_position(*wheel);
-            let (s, co) = steer[i];
-            let f = tires[i];
-            let (bx, by) = (co * f.fx - s * f.fy, s * f.fx + co * f.fy);
-            fx += bx;
-            fy += by;
-            mz += px * by - py * bx;
-        }
-        // The kick plate pushes both rear patches alike: a force at the rear axle centre.
-        let (kx, ky) = (rear_lateral_force * sin_y, rear_lateral_force * cos_y);
-        let (dx, dy) = p.aero.drag(u, v);
-        fx += kx + dx;
-        fy += ky + dy;
-        mz -= c.cg_to_rear_axle * ky;
+        slips
+    }
 
+    /// Explicit Euler of the body under the total force (fx, fy) and yaw moment mz.
+    #[inline(always)]
+    fn integrate_body(
+        &mut self,
+        c: &ChassisParams,
+        (fx, fy, mz): (f64, f64, f64),
+        (sin_y, cos_y): (f64, f64),
+        dt: f64,
+    ) {
         self.a_long = fx / c.mass;
         self.a_lat = fy / c.mass;
         self.vx += (cos_y * self.a_long - sin_y * self.a_lat) * dt;
@@ -215,28 +220,38 @@ impl VehicleState {
         self.x += self.vx * dt;
         self.y += self.vy * dt;
         self.yaw += self.yaw_rate * dt;
+    }
 
-        // The wheels advance against the body velocity this sub-step reached, not the
-        // one it started from: the tire force is carried to the new slip along its
-        // stiffness. Against the old velocity the slip lags the body by a·dt/v, which
-        // near rest sags the braking deceleration by 15% at 1 ms.
+    /// The wheels advance against the body velocity this sub-step reached, not the one
+    /// it started from: the tire force is carried to the new slip along its stiffness.
+    /// Against the old velocity the slip lags the body by a·dt/v, which near rest sags
+    /// the braking deceleration by 15% at 1 ms.
+    #[inline(always)]
+    fn advance_wheels(
+        &mut self,
+        p: &VehicleParams,
+        memo: &mut SubstepMemo,
+        slips: &Slips,
+        tires: &[TireForce; 4],
+        torques: &[WheelTorques; 4],
+        dt: f64,
+    ) {
+        let (c, radius) = (&p.chassis, p.wheel.radius);
         let (sin_y, cos_y) = memo.yaw.sin_cos(self.yaw);
         let u = cos_y * self.vx + sin_y * self.vy;
         let v = -sin_y * self.vx + cos_y * self.vy;
         let r = self.yaw_rate;
         for (i, wheel) in WHEELS.iter().enumerate() {
             let (px, py) = c.wheel_position(*wheel);
-            let (s, co) = steer[i];
+            let (s, co) = slips.steer[i];
             let wu = co * (u - r * py) + s * (v + r * px);
             let inv = 1.0 / wu.abs().max(p.slip.speed_floor);
             let kappa_now = (radius * self.wheel_speed[i] - wu) * inv;
             let f = tires[i];
-            let fx_now = f.fx + f.slip_stiffness * (kappa_now - kappa[i]);
+            let fx_now = f.fx + f.slip_stiffness * (kappa_now - slips.kappa[i]);
             self.wheel_speed[i] =
                 advance_spin(&p.wheel, self.wheel_speed[i], torques[i], fx_now, f.slip_stiffness * radius * inv, dt);
         }
-        self.settle_at_rest(p, &torques);
-        SubstepForces { loads, tires }
     }
 
     /// Static friction: a car whose wheels the brakes (or rolling resistance) hold
@@ -258,4 +273,42 @@ impl VehicleState {
             self.a_lat = 0.0;
         }
     }
+}
+
+/// The four tires' slips as the sub-step computed them (see `VehicleState::tire_slips`).
+struct Slips {
+    kappa: [f64; 4],
+    tan_alpha: [f64; 4],
+    steer: [(f64, f64); 4],
+}
+
+/// Total force (body frame) and yaw moment on the body: the tires' forces turned out of
+/// their wheels' frames, the kick plate's push at the rear axle, and drag.
+#[inline(always)]
+fn body_forces(
+    p: &VehicleParams,
+    tires: &[TireForce; 4],
+    steer: &[(f64, f64); 4],
+    rear_lateral_force: f64,
+    (sin_y, cos_y): (f64, f64),
+    (u, v): (f64, f64),
+) -> (f64, f64, f64) {
+    let c = &p.chassis;
+    let (mut fx, mut fy, mut mz) = (0.0, 0.0, 0.0);
+    for (i, wheel) in WHEELS.iter().enumerate() {
+        let (px, py) = c.wheel_position(*wheel);
+        let (s, co) = steer[i];
+        let f = tires[i];
+        let (bx, by) = (co * f.fx - s * f.fy, s * f.fx + co * f.fy);
+        fx += bx;
+        fy += by;
+        mz += px * by - py * bx;
+    }
+    // The kick plate pushes both rear patches alike: a force at the rear axle centre.
+    let (kx, ky) = (rear_lateral_force * sin_y, rear_lateral_force * cos_y);
+    let (dx, dy) = p.aero.drag(u, v);
+    fx += kx + dx;
+    fy += ky + dy;
+    mz -= c.cg_to_rear_axle * ky;
+    (fx, fy, mz)
 }
