@@ -16,7 +16,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 
 STEPS = 400
 

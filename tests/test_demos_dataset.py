@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import assert_same_dataset
+from helpers import assert_same_dataset
 from qcsac.demos import DemoDataset, DemoFormatError, Episode, concat, from_episodes, load, save
 from qcsac.demos.storage import FORMAT_VERSION
 

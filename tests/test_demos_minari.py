@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import assert_same_dataset
+from helpers import assert_same_dataset
 from qcsac.demos import from_minari, generate, load, to_minari
 from qcsac.demos.__main__ import main as demos_main
 

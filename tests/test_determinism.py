@@ -7,7 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 
 
 def rollout(env: gym.Env[Any, Any], seed: int, actions: np.ndarray) -> list[tuple[Any, ...]]:

@@ -10,7 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 
 
 @pytest.mark.parametrize("render_mode", [None, "rgb_array"])

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 from qcsac.envs.single import OversteerAvoidanceEnv
 from qcsac.sim import BatchSim
 

@@ -14,7 +14,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 from gymnasium.wrappers import vector as vector_wrappers
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 
 N = 3
 

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 import torch
 
-from conftest import WALL_CLOCK, assert_same_run_state, run_metrics
+from helpers import WALL_CLOCK, assert_same_run_state, run_metrics
 from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 
 CONFIG = {"road": {"friction": 0.6}}
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 from qcsac.drawing import (
     BRAKE,
     CAR,

@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from conftest import assert_same_run_state, run_metrics
+from helpers import assert_same_run_state, run_metrics
 from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import TrainSettings

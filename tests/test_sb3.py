@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from conftest import ENV_ID
+from helpers import ENV_ID
 from qcsac.sim import BatchSim, Outcome
 
 pytestmark = pytest.mark.sb3

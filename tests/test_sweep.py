@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 
-from conftest import run_metrics
+from helpers import run_metrics
 from qcsac import run_folder
 from qcsac.learn.settings import TrainSettings
 from qcsac.sweep import grid, rundir
