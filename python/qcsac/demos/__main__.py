@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac._io import write_json
 from qcsac.demos.generate import generate
 from qcsac.demos.minari_export import DEFAULT_DATASET_ID, check_dataset_id, minari_root, to_minari
 from qcsac.demos.settings import DemonstratorSettings
@@ -107,11 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     if minari is not None:
         summary["minari"] = str(to_minari(dataset, minari[0], minari[1]))
         summary["minari_id"] = minari[1]
-    text = json.dumps(summary, indent=2)
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
-    print(text)
+        write_json(args.json, summary)
+    print(json.dumps(summary, indent=2))
     return 0
 
 
