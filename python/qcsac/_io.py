@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -41,3 +42,8 @@ def file_digest(path: Path) -> str:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (``warning: …``)."""
+    print(f"warning: {message}", file=sys.stderr, flush=True)

@@ -18,8 +18,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from qcsac._io import warn
 from qcsac.extras import require
-from qcsac.run_folder import policy_path, warn
+from qcsac.run_folder import policy_path
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor

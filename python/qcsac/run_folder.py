@@ -24,11 +24,10 @@ from __future__ import annotations
 import csv
 import io
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._io import write_atomic, write_json
+from qcsac._io import warn, write_atomic, write_json
 
 CONFIG = "config.json"
 METRICS_FILE = "metrics.csv"
@@ -61,11 +60,6 @@ METRICS = (
     "wall_s",
 )
 """Columns of ``metrics.csv``, one row per training episode."""
-
-
-def warn(message: str) -> None:
-    """One warning line on stderr."""
-    print(f"warning: {message}", file=sys.stderr, flush=True)
 
 
 def _complete_lines(path: Path, quiet: bool) -> list[str]:

@@ -96,13 +96,6 @@ def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = Non
     return summary
 
 
-def evaluate(policy: Policy, episodes: int, seed: int, config: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The Table I row of ``policy`` on ``episodes`` test scenarios of evaluation seed ``seed``."""
-    if episodes < 1:
-        raise ValueError(f"episodes must be at least 1, got {episodes}")
-    return summarize(*play_episodes(policy, episodes, test_sim_seed(seed), config))
-
-
 def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_]) -> dict[str, Any]:
     """The oracle's view of an evaluation: success among the avoidable scenarios, and each
     failure outcome split into avoidable (the policy's fault) and not found (perhaps no one's).

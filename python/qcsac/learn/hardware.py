@@ -30,31 +30,23 @@ def _probe(name: str) -> bool | None:
         return None
 
 
-def _cpu_flags() -> set[str]:
+def _cpuinfo(field: str) -> str | None:
+    """The first ``field : value`` of ``/proc/cpuinfo`` (None where there is none)."""
     try:
-        text = Path("/proc/cpuinfo").read_text()
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
-        return set()
-    for line in text.splitlines():
-        if line.startswith("flags"):
-            return set(line.split(":", 1)[1].split())
-    return set()
+        return None
+    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith(field)), None)
 
 
 def cpu_model() -> str:
     """The CPU's model name (``/proc/cpuinfo``; else what the platform says)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    return _cpuinfo("model name") or platform.processor() or platform.machine()
 
 
 def capability() -> dict[str, Any]:
     """The CPU's model and what it offers torch: its SIMD level and bf16 matrix units."""
-    flags = _cpu_flags()
+    flags = set((_cpuinfo("flags") or "").split())
     amx = _probe("_is_amx_tile_supported")
     avx512_bf16 = _probe("_is_avx512_bf16_supported")
     return {

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from qcsac._io import file_digest
+from qcsac._io import file_digest, warn
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.learner import Learner
@@ -46,7 +46,6 @@ from qcsac.run_folder import (
     append_jsonl,
     record_resume,
     trim_evals,
-    warn,
     write_config,
 )
 from qcsac.scoring import held_out_sim_seed, play_episodes, summarize

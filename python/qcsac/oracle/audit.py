@@ -199,8 +199,8 @@ def audit(labels: list[Label], overrides: dict[str, Any] | None = None, threads:
 
 
 def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.int64]) -> dict[str, Any]:
-    labels = [o.label for o in Outcome if o is not Outcome.RUNNING] + ["no_grip"]
-    counts = {name: outcomes.count(name) for name in labels if name != "no_grip" or "no_grip" in outcomes}
+    names = [o.label for o in Outcome if o is not Outcome.RUNNING] + (["no_grip"] if "no_grip" in outcomes else [])
+    counts = {name: outcomes.count(name) for name in names}
     return {
         "mean_return": float(np.mean(returns)),
         "std_return": float(np.std(returns)),
@@ -274,12 +274,13 @@ def _main(argv: list[str] | None = None) -> int:
 
     from qcsac._cli import Parser, json_object
     from qcsac._io import write_json
-    from qcsac.oracle.labels import check_labels, find_labels, load_labels
+    from qcsac.oracle.labels import labels_for
 
     parser = Parser(prog="python -m qcsac.oracle.audit", description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=200, help="avoidable test scenarios to audit (default 200)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)")
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
+    parser.add_argument("--episodes", type=int, default=500, help="labelled test episodes to draw from (default 500)")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     parser.add_argument("--sheet", type=Path, default=None, help="contact sheet of the best-paid non-succeeding driver")
@@ -287,14 +288,10 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.scenarios < 1:
         parser.error(f"--scenarios must be at least 1, got {args.scenarios}")
-    if args.labels is not None:
-        loaded = load_labels(args.labels)
-        labels = check_labels(loaded, args.labels, len(loaded.labels), args.seed, args.config)
-    else:
-        found = find_labels(args.seed, 500, args.config)
-        if found is None:
-            raise ValueError(f"no oracle labels of seed {args.seed}: make them with python -m qcsac.oracle")
-        labels = found[0]
+    found = labels_for(args.labels, args.episodes, args.seed, args.config)
+    if found is None:
+        raise ValueError(f"no oracle labels of seed {args.seed}: make them with python -m qcsac.oracle")
+    labels = found[0]
     avoidable = [label for label in labels.labels if label.avoidable][: args.scenarios]
     if len(avoidable) < args.scenarios:
         raise ValueError(f"only {len(avoidable)} avoidable scenarios are labelled, --scenarios {args.scenarios}")

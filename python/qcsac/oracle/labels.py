@@ -197,10 +197,11 @@ def find_labels(
 def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides: dict[str, Any] | None) -> Labels:
     """``labels`` cut to the first ``episodes`` test scenarios of ``seed``, or a ValueError naming
     ``path`` when they are another simulator's (benchmark version or config), seed's or scenarios'."""
-    if labels.config_digest != config_digest(overrides):
+    ours = config_digest(overrides)
+    if labels.config_digest != ours:
         raise ValueError(
             f"{path}: labels of another simulator (config digest {labels.config_digest[:16]}, "
-            f"not benchmark {BENCHMARK_VERSION} with this config's {config_digest(overrides)[:16]})"
+            f"not benchmark {BENCHMARK_VERSION} with this config's {ours[:16]})"
         )
     if labels.seed != seed or len(labels.labels) < episodes:
         raise ValueError(

@@ -113,31 +113,30 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
     """Table I's numbers."""
     rows = []
     for name, runs in groups.items():
+        # Aggregates only over a configuration whose every run is scored.
         scored = [r.test for r in runs if r.test is not None]
+        complete = len(scored) == len(runs)
+        split = complete and all("oracle" in t for t in scored)
         rates = [float(t["success_rate"]) for t in scored]
-        failures = {
-            f: [
-                float(np.mean([t["oracle"]["failures"][f]["avoidable"] for t in scored])),
-                float(np.mean([t["oracle"]["failures"][f]["not_found"] for t in scored])),
-            ]
-            for f in FAILURES
-            if scored and all("oracle" in t for t in scored)
-        }
-        among = (
-            float(np.mean([t["oracle"]["success_among_avoidable"] for t in scored]))
-            if scored and all("oracle" in t for t in scored)
-            else None
-        )
-        iqm = iqm_interval(rates) if len(rates) >= 4 and len(rates) == len(runs) else None
         rows.append(
             Row(
                 name=name,
                 seeds=[r.seed for r in runs],
                 per_seed=[float(r.test["success_rate"]) if r.test else None for r in runs],
-                mean=float(np.mean(rates)) if rates and len(rates) == len(runs) else None,
-                iqm=iqm,
-                among_avoidable=among if len(scored) == len(runs) else None,
-                failures=failures if len(scored) == len(runs) else {},
+                mean=float(np.mean(rates)) if complete else None,
+                iqm=iqm_interval(rates) if complete and len(rates) >= 4 else None,
+                among_avoidable=float(np.mean([t["oracle"]["success_among_avoidable"] for t in scored]))
+                if split
+                else None,
+                failures={
+                    f: [
+                        float(np.mean([t["oracle"]["failures"][f][k] for t in scored]))
+                        for k in ("avoidable", "not_found")
+                    ]
+                    for f in FAILURES
+                }
+                if split
+                else {},
                 episodes=float(np.mean([r.episodes for r in runs])),
                 env_steps=float(np.mean([r.env_steps for r in runs])),
                 hours=float(np.mean([r.wall_s for r in runs])) / 3600,
