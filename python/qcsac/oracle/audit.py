@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label, _obstacle_end
+from qcsac.oracle.rollout import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
 from qcsac.sim import BatchSim, Obs, Outcome, full_config
 
@@ -176,7 +177,7 @@ def audit(labels: list[Label], overrides: dict[str, Any] | None = None, threads:
     window: dict[str, Any] = {}
     for b in behaviours():
         driver = AfterPassDriver(plans, passing, b, config)
-        outcomes, rewards, steps = play_pinned(driver, [label.scenario for label in labels], overrides, threads)
+        outcomes, rewards, steps = play_pinned(driver, [label.scenario for label in labels], config, threads)
         returns = rewards.sum(axis=1)
         rows[b.name] = _row([o.label for o in outcomes], returns, steps)
         cut = passing + GRIP_WINDOW
@@ -212,25 +213,18 @@ def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.in
 
 
 def play_pinned(
-    driver: AfterPassDriver, scenarios: list[dict[str, Any]], config: dict[str, Any] | None, threads: int | None
-) -> tuple[list[Outcome], NDArray[np.float64], NDArray[np.int64]]:
-    """Each row's first episode on its pinned scenario: outcome, (N, steps) rewards (0 after
-    its end) and its step count."""
-    n = len(scenarios)
-    sim = BatchSim(n, seed=0, config=config, threads=threads)
-    obs = sim.reset(scenarios=scenarios)
-    driver.start(np.arange(n, dtype=np.int64), obs)
-    result = np.zeros(n, dtype=np.int8)
-    rewards: list[NDArray[np.float64]] = []
-    steps = np.zeros(n, dtype=np.int64)
-    while (result == 0).any():
-        obs, reward, _, _, info = sim.step(driver(obs))
-        running = result == 0
-        rewards.append(np.where(running, reward, 0.0))
-        steps[running] += 1
-        ended = (info["outcome"] != 0) & running
-        result[ended] = info["outcome"][ended]
-    return [Outcome(int(o)) for o in result], np.stack(rewards, axis=1), steps
+    driver: AfterPassDriver, scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None
+) -> tuple[list[Outcome], NDArray[np.float32], NDArray[np.int64]]:
+    """Each row's first episode on its pinned scenario (``oracle.rollout.roll_out``, up to the
+    timeout): outcome, (N, steps) rewards (0 after its end) and its step count."""
+    horizon = math.ceil(float(config["termination"]["timeout"]) / float(config["timing"]["control_dt"]) - 1e-9)
+    driver.start(np.arange(len(scenarios), dtype=np.int64), np.zeros((len(scenarios), 0), dtype=np.float32))
+    r = roll_out(scenarios, lambda obs, _: driver(obs), horizon, config, threads)
+    return (
+        [Outcome(int(o)) for o in r.outcome],
+        np.ascontiguousarray(r.rewards[: r.steps.max()].T),
+        r.steps.astype(np.int64),
+    )
 
 
 def verdict(rows: dict[str, Any]) -> dict[str, Any]:

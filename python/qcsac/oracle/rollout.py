@@ -37,6 +37,8 @@ class Rollouts:
     """(N,) cross-track error d where it ended [m]."""
     final_obs: NDArray[np.float32]
     """(N, obs_size) the observation the ending step reached (zeros where none ended)."""
+    rewards: NDArray[np.float32]
+    """(horizon, N) each step's reward (the simulator's float32), 0 after the episode ended."""
 
     @property
     def success(self) -> NDArray[np.bool_]:
@@ -62,12 +64,14 @@ def roll_out(
     state = sim.vehicle_state()
     x_end, d_end = np.array(state["x"]), obs[:, Obs.CROSS_TRACK].astype(np.float64)
     final_obs = np.zeros_like(obs)
+    rewards = np.zeros((horizon, n), dtype=np.float32)
     for t in range(horizon):
         act = np.ascontiguousarray(controller(obs, t), dtype=np.float32)
         actions[t] = act
-        obs, _, _, _, info = sim.step(act)
+        obs, reward, _, _, info = sim.step(act)
         ended = (info["outcome"] != 0) & (outcome == 0)
         running = outcome == 0
+        rewards[t, running] = reward[running]
         last = sim.vehicle_state(last_step=True)
         x_end[running] = last["x"][running]
         d_end[running] = info["final_obs"][running, Obs.CROSS_TRACK]
@@ -76,7 +80,7 @@ def roll_out(
         steps[ended] = t + 1
         if not (outcome == 0).any():
             break
-    return Rollouts(outcome, steps, actions, x_end, d_end, final_obs)
+    return Rollouts(outcome, steps, actions, x_end, d_end, final_obs, rewards)
 
 
 def progress_score(r: Rollouts, obstacle_end: NDArray[np.float64]) -> NDArray[np.float64]:
