@@ -8,19 +8,14 @@ extras (``pip install 'qcsac[train]'`` …).
 
 from __future__ import annotations
 
-import importlib.metadata
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from qcsac._version import __version__
 from qcsac.envs import ENV_ID, register_envs
 
 __all__ = ["ENV_ID", "__version__", "load_policy"]
-
-try:
-    __version__ = importlib.metadata.version("qcsac")
-except importlib.metadata.PackageNotFoundError:  # a source tree on sys.path, never installed
-    __version__ = "0+unknown"
 
 register_envs()
 

@@ -1,6 +1,6 @@
 """``python -m qcsac.drive --record PATH``: a person drives the benchmark and is recorded.
 
-The window shows the top-down view (``qcsac.drawing``) at the benchmark's 20 Hz. Space
+The window shows the top-down view (``qcsac.topdown``) at the benchmark's 20 Hz. Space
 (or any joystick button) starts an episode; Esc or closing the window quits. Each
 finished episode is appended to the demonstration file at PATH (``qcsac.demos`` format,
 written atomically), so a crash or a quit loses at most the episode being driven; an
@@ -42,8 +42,8 @@ except ImportError:  # without pygame, main() and run() name the extra that brin
 from qcsac.demos.dataset import DemoDataset, Episode
 from qcsac.demos.generate import versions
 from qcsac.demos.storage import load, save
-from qcsac.drawing import RENDER_FPS, draw_scene
 from qcsac.sim import OUTCOME_LABELS, BatchSim
+from qcsac.topdown import RENDER_FPS, draw_scene
 
 PROG = "python -m qcsac.drive"
 

@@ -53,7 +53,7 @@ def record_videos(
     policy: Any, picked: list[int], seed: int, config: dict[str, Any] | None, out: Path, fmt: str
 ) -> list[Path]:
     """Records the picked test episodes (pinned to their scenarios, so they replay exactly)."""
-    from qcsac.video import check_format, record_episodes
+    from qcsac.recording import check_format, record_episodes
 
     scenarios = evaluation_scenarios(max(picked) + 1, seed, config)
     paths = record_episodes(
@@ -102,14 +102,12 @@ def _main(argv: list[str] | None = None) -> int:
     if args.video is not None and args.video.exists() and any(args.video.iterdir()):
         raise UsageError(f"--video {args.video} is not empty; videos are never written over others")
     if args.video is not None:
-        from qcsac.video import check_format
+        from qcsac.recording import check_format
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
     labels = None if args.no_oracle else labels_for(args.oracle, args.episodes, args.seed, args.config)
-    summary, outcomes = score(
-        args.checkpoint, args.episodes, args.seed, args.config, args.threads, labels=labels, policy=policy
-    )
+    summary, outcomes = score(policy, args.checkpoint, args.episodes, args.seed, args.config, args.threads, labels)
     if "oracle" not in summary and not args.no_oracle:
         print(
             f"oracle: no labels of these {args.episodes} scenarios (seed {args.seed}, this config); "

@@ -12,64 +12,24 @@
 instead (its scenario pinned, so a deterministic policy drives it as evaluate scored it).
 ``--out`` writes episode 0 to one .gif or .mp4 file;
 ``--out-dir`` writes ``--episodes`` files named by index and outcome
-(``qcsac.video.record_episodes``). MP4 needs ``pip install 'qcsac[video]'``.
+(``qcsac.recording.record_episodes``). MP4 needs ``pip install 'qcsac[video]'``.
 """
 
 from __future__ import annotations
 
 import sys
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from qcsac._cli import Parser, UsageError, json_object, run
 from qcsac._io import write_json
-from qcsac.drawing import View
-from qcsac.policies import DEMONSTRATOR, POLICY_NAMES, Policy, named_policy
-from qcsac.sim import BatchSim
-from qcsac.video import FORMATS, check_format, play_episodes, record_episodes, save_contact_sheet, write_video
+from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
+from qcsac.recording import FORMATS, record_episode, record_episodes
+from qcsac.sim import BatchSim, Policy
+from qcsac.topdown import View
 
 PROG = "python -m qcsac.render"
-
-
-@dataclass(frozen=True)
-class Episode:
-    """What a recorded episode did."""
-
-    outcome: str
-    steps: int
-    episode_return: float
-    path: str
-
-
-def record_episode(
-    policy: Policy,
-    path: str | Path,
-    *,
-    seed: int = 0,
-    config: dict[str, Any] | None = None,
-    scenario: dict[str, Any] | None = None,
-    view: View | None = None,
-    sheet: str | Path | None = None,
-    title: str = "",
-) -> Episode:
-    """Runs episode 0 of ``seed`` (or the pinned ``scenario``) and writes its frames to ``path`` (.gif or .mp4).
-
-    ``sheet`` also writes the episode's contact sheet there (PNG).
-    """
-    path = Path(path)
-    if path.suffix not in (".gif", ".mp4"):
-        raise ValueError(f"path must end in .gif or .mp4, got {path.name!r}")
-    check_format(path.suffix[1:])
-    BatchSim(1, seed=0, config=config, threads=1)  # an invalid config fails before anything is written
-    pins = None if scenario is None else [scenario]
-    trace = play_episodes(policy, seed=seed, episodes=1, config=config, scenarios=pins, title=title)[0]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_video(trace.frames(view), path)
-    if sheet is not None:
-        Path(sheet).parent.mkdir(parents=True, exist_ok=True)
-        save_contact_sheet(list(trace.frames(view)), sheet)
-    return Episode(outcome=trace.outcome, steps=trace.steps, episode_return=trace.episode_return, path=str(path))
 
 
 def policy_from(name: str, seed: int, config: dict[str, Any] | None) -> Policy:
@@ -78,7 +38,7 @@ def policy_from(name: str, seed: int, config: dict[str, Any] | None) -> Policy:
         return named_policy(name, seed, config)
     if not Path(name).exists():
         raise UsageError(f"--policy {name}: no such file or directory, and not one of {[*POLICY_NAMES, DEMONSTRATOR]}")
-    from qcsac import load_policy
+    from qcsac.policy import load_policy
 
     return load_policy(name)
 

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from qcsac._io import write_json
-from qcsac.policies import POLICY_NAMES, Policy, named_policy
-from qcsac.render import record_episode
-from qcsac.sim import BatchSim, Outcome
+from qcsac.drivers import POLICY_NAMES, named_policy
+from qcsac.recording import record_episode
+from qcsac.sim import BatchSim, Outcome, Policy
 
 _ENDINGS = [o for o in sorted(Outcome) if o != Outcome.RUNNING]
 

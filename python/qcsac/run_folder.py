@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,24 @@ METRICS = (
     "wall_s",
 )
 """Columns of ``metrics.csv``, one row per training episode."""
+
+
+class RunFolderError(ValueError):
+    """The run folder cannot be used as asked (it holds another run, or the flags conflict)."""
+
+
+def prepare_folder(out: Path, force: bool) -> None:
+    """An empty run folder: an existing run is an error unless ``force`` removes it."""
+    existing = [name for name in TRAINED_FILES if (out / name).exists()]
+    if existing and not force:
+        raise RunFolderError(
+            f"{out} already holds a run ({', '.join(existing)}); continue it with --resume {out}, "
+            "or replace it with --force"
+        )
+    for name in existing:
+        target = out / name
+        shutil.rmtree(target) if target.is_dir() else target.unlink()
+    out.mkdir(parents=True, exist_ok=True)
 
 
 def _complete_lines(path: Path, quiet: bool) -> list[str]:

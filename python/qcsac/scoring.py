@@ -17,7 +17,6 @@ avoidability oracle (``qcsac.oracle``) labels exactly the scenarios evaluated.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac._io import file_digest
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, config_digest, full_config
+from qcsac._version import __version__
+from qcsac.run_folder import policy_path
+from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, Policy, config_digest, full_config
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
@@ -39,9 +40,6 @@ def test_sim_seed(eval_seed: int) -> int:
 def held_out_sim_seed(seed: int) -> int:
     """The simulator seed of training seed S's held-out scenarios."""
     return HELD_OUT_SEED_BASE + seed
-
-
-Policy = Callable[[np.ndarray], np.ndarray]
 
 
 def evaluation_batch(
@@ -125,22 +123,20 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
 
 
 def score(
+    policy: Policy,
     checkpoint: Path,
     episodes: int = 500,
     seed: int = 0,
     config: dict[str, Any] | None = None,
     threads: int | None = None,
     labels: tuple[Any, Path] | None = None,
-    policy: Policy | None = None,
 ) -> tuple[dict[str, Any], list[Outcome]]:
-    """A policy's score on the test scenarios of evaluation seed ``seed``, as ``qcsac.evaluate``
-    writes it: what the score is of (benchmark, scenarios, simulator and policy digests),
-    Table I's counts, per-episode outcomes and returns, and the oracle's split where
-    ``labels`` (the oracle's labels of these scenarios and their file,
-    ``qcsac.oracle.labels.labels_for``) are given. Returns the summary and the outcomes."""
-    from qcsac.policy import load_policy
-
-    policy = load_policy(checkpoint) if policy is None else policy
+    """The score of ``policy`` (loaded from ``checkpoint``: ``qcsac.load_policy``) on the
+    test scenarios of evaluation seed ``seed``, as ``qcsac.evaluate`` writes it: what the
+    score is of (benchmark, scenarios, simulator and policy digests), Table I's counts,
+    per-episode outcomes and returns, and the oracle's split where ``labels`` (the oracle's
+    labels of these scenarios and their file, ``qcsac.oracle.labels.labels_for``) are
+    given. Returns the summary and the outcomes."""
     summary = provenance(checkpoint, episodes, seed, config)
     outcomes, returns = play_episodes(policy, episodes, test_sim_seed(seed), config, threads)
     summary |= summarize(outcomes, returns)
@@ -158,13 +154,10 @@ def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any
     """What makes a score comparable with another: the benchmark version, the scenarios
     (evaluation seed, count, and the settings that draw them), the simulator's digest,
     and the policy's file and digest."""
-    import qcsac
-    from qcsac.policy import policy_file
-
     full = full_config(config)
     return {
         "benchmark": BENCHMARK_VERSION,
-        "qcsac_version": qcsac.__version__,
+        "qcsac_version": __version__,
         "eval_seed": seed,
         "sim_seed": test_sim_seed(seed),
         "episodes": episodes,
@@ -173,5 +166,5 @@ def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any
         "config_overrides": config or {},
         "scenario_settings": {"road": full["road"], "scenario": full["scenario"]},
         "policy": str(checkpoint),
-        "policy_sha256": file_digest(policy_file(checkpoint)),
+        "policy_sha256": file_digest(policy_path(Path(checkpoint))),
     }

@@ -10,10 +10,11 @@ from __future__ import annotations
 import enum
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from qcsac._sim import (
     ACTION_SIZE,
@@ -34,10 +35,15 @@ __all__ = [
     "BatchSnapshot",
     "Obs",
     "Outcome",
+    "Policy",
     "config_digest",
     "default_config",
     "full_config",
 ]
+
+Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
+"""What drives a ``BatchSim``: a batch of observations (N, obs_size) float32 → actions (N, 2)
+float32. ``qcsac.load_policy`` returns one; ``qcsac.drivers`` holds the reference ones."""
 
 REWARD_TERMS: tuple[str, ...] = tuple(_REWARD_TERMS)
 """Column names of ``info["reward_terms"]``: R_safe, R_prog, R_aux, R_term (docs/benchmark.md, reward and outcomes).

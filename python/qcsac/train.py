@@ -139,7 +139,8 @@ def resolve_precision(given: dict[str, Any], force: bool) -> dict[str, Any] | No
 
 def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
     from qcsac.learn import checkpoint
-    from qcsac.learn.trainer import Trainer, resume_settings
+    from qcsac.learn.settings import resume_settings
+    from qcsac.learn.trainer import Trainer
 
     if args.resume is not None:
         if args.out is not None or args.force:

@@ -198,7 +198,7 @@ impl Env {
                 cross_track: self.state.y - self.lane_y,
                 acceleration: accel.0.hypot(accel.1),
                 side_slip: beta,
-                steer_rate: (self.state.steer_wheel_angle - steer0) / c.timing.control_dt,
+                mean_steer_rate: (self.state.steer_wheel_angle - steer0) / c.timing.control_dt,
                 terminal: outcome.terminal_sign(),
             },
         );

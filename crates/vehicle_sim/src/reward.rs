@@ -84,8 +84,9 @@ pub struct RewardInputs {
     pub acceleration: f64,
     /// Side slip angle [rad].
     pub side_slip: f64,
-    /// Steering-wheel rate [rad/s].
-    pub steer_rate: f64,
+    /// The steering-wheel rate realised over the control step, its mean [rad/s]
+    /// (not the commanded rate of `DriverInput::steer_rate`: the actuator bounds that).
+    pub mean_steer_rate: f64,
     /// Terminal sign: +1 success, −1 failure, 0 otherwise.
     pub terminal: f64,
 }
@@ -110,7 +111,7 @@ impl RewardTerms {
             * (shaped(m.cross_track, p.cross_track)
                 + shaped(m.acceleration, p.acceleration)
                 + shaped(m.side_slip, p.side_slip)
-                + shaped(m.steer_rate, p.steer_rate));
+                + shaped(m.mean_steer_rate, p.steer_rate));
         Self {
             safe: shaped(m.min_ray_distance, p.safe_distance),
             progress: m.progress,

@@ -22,7 +22,7 @@ fn total_reward_by_hand() {
         cross_track: 3.5,
         acceleration: 0.0,
         side_slip: -20f64.to_radians(),
-        steer_rate: 0.0,
+        mean_steer_rate: 0.0,
         terminal: 0.0,
     };
     let t = RewardTerms::new(&p, &m);

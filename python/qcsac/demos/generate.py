@@ -9,11 +9,11 @@ batch size or thread count.
 
 from __future__ import annotations
 
-import importlib.metadata
 from typing import Any
 
 import numpy as np
 
+from qcsac._version import __version__
 from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
 from qcsac.demos.demonstrator import Demonstrator, draw_episode
 from qcsac.demos.settings import DemonstratorSettings
@@ -27,7 +27,7 @@ def episode_rng(seed: int, episode: int) -> np.random.Generator:
 
 def versions() -> dict[str, str]:
     """Versions of what made the data, for a dataset's settings."""
-    return {"qcsac": importlib.metadata.version("qcsac"), "numpy": np.__version__}
+    return {"qcsac": __version__, "numpy": np.__version__}
 
 
 def generate(

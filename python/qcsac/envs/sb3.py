@@ -34,20 +34,18 @@ from numpy.typing import NDArray
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from qcsac.drawing import Hud, draw_scene
-from qcsac.envs.spaces import action_space, observation_space
+from qcsac.envs.spaces import action_space, observation_scale, observation_space
 from qcsac.sim import OUTCOME_LABELS, BatchSim
+from qcsac.topdown import Hud, draw_scene
 
 
 class ScaledObservation(BaseFeaturesExtractor):
-    """Observations divided by the benchmark's fixed scale (``qcsac.learn.obs_scale``): rays
+    """Observations divided by the benchmark's fixed scale (``qcsac.envs.spaces.observation_scale``): rays
     up to 100 m and angles in radians on one footing, as qcsac's learners see them."""
 
     scale: torch.Tensor
 
     def __init__(self, observation_space: gym.Space[Any]) -> None:
-        from qcsac.learn.obs_scale import observation_scale
-
         assert observation_space.shape is not None
         size = int(observation_space.shape[0])
         super().__init__(observation_space, features_dim=size)

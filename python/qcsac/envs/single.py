@@ -19,10 +19,10 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.drawing import RENDER_FPS, Hud, draw_scene
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
+from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observation = NDArray[np.float32]
 Action = NDArray[np.float32]

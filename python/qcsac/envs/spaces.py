@@ -8,6 +8,12 @@ so they are ±inf. ``observation_space(...).is_bounded()`` is therefore False, a
 wrapper such as ``RescaleObservation`` refuses the space instead of squashing those
 entries to a constant; normalise them (``NormalizeObservation``) instead.
 Action: [pedal, steering-wheel rate] in [-1, 1]; values outside are clipped.
+
+The benchmark's fixed observation scale (:func:`observation_scale`) divides each entry
+by a typical magnitude of its quantity, so rays up to 100 m and angles in radians meet
+on one footing; qcsac's learners and the SB3 wrapper see observations on it. No running
+statistics: the demonstration set and the replay buffer are seen on one scale from the
+first update, and a saved policy does not depend on the data it saw.
 """
 
 from __future__ import annotations
@@ -18,25 +24,32 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from qcsac.sim import ACTION_SIZE, BatchSim
+from qcsac.sim import ACTION_SIZE, BatchSim, Obs
 
-STATE_ENTRIES = (
-    "side_slip",
-    "v_long",
-    "a_long",
-    "a_lat",
-    "cross_track",
-    "heading_error",
-    "yaw_rate",
-    "steer_wheel_angle",
+STATE_ENTRIES = tuple(entry.name.lower() for entry in Obs if entry < Obs.RAYS)
+"""The vehicle-state entries, in observation order (``qcsac.sim.Obs``, read from Rust)."""
+
+STATE_SCALE = (
+    math.radians(37.0),  # side slip β: the spin threshold
+    20.0,  # v_long [m/s]: about the 70 km/h entry speed
+    5.0,  # a_long [m/s²]: about the grip limit on μ = 0.5
+    5.0,  # a_lat [m/s²]
+    5.25,  # cross-track error d [m]: the road's half width
+    math.pi,  # heading error ψ [rad]
+    1.0,  # yaw rate [rad/s]
+    math.radians(450.0),  # steering-wheel angle [rad]: the end stop
 )
-"""The vehicle-state entries, in observation order."""
+"""A typical magnitude of each vehicle-state entry, in observation order (asserted on import)."""
+if len(STATE_SCALE) != len(STATE_ENTRIES):
+    raise ImportError(f"{len(STATE_SCALE)} state scales for {len(STATE_ENTRIES)} state entries")
+RAY_SCALE = 100.0
+"""Ray distances [m]: the sensor's range."""
 
 
 def state_bounds(config: dict[str, Any]) -> dict[str, float]:
     """The magnitude bounding each vehicle-state entry (inf where nothing bounds it)."""
     bounds = dict.fromkeys(STATE_ENTRIES, math.inf)
-    bounds["side_slip"] = bounds["heading_error"] = math.pi
+    bounds["side_slip"] = bounds["heading"] = math.pi
     bounds["steer_wheel_angle"] = float(config["vehicle"]["steering"]["max_wheel_angle"])
     return bounds
 
@@ -57,3 +70,11 @@ def observation_space(sim: BatchSim) -> spaces.Box[np.float32]:
 def action_space() -> spaces.Box[np.float32]:
     """The Box of one action: pedal and steering-wheel rate, each in [-1, 1]."""
     return spaces.Box(low=-1.0, high=1.0, shape=(ACTION_SIZE,), dtype=np.float32)
+
+
+def observation_scale(observation_size: int) -> np.ndarray:
+    """The divisor of every observation entry, float32."""
+    rays = observation_size - len(STATE_SCALE)
+    if rays < 1:
+        raise ValueError(f"observation_size {observation_size} leaves no rays")
+    return np.array(list(STATE_SCALE) + [RAY_SCALE] * rays, dtype=np.float32)

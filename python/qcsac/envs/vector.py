@@ -30,10 +30,10 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from qcsac.drawing import RENDER_FPS, Hud, draw_scene
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
+from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observations = NDArray[np.float32]
 Actions = NDArray[np.float32]

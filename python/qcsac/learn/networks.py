@@ -17,12 +17,27 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
-from qcsac.learn.obs_scale import ObservationScaler, observation_scale
+from qcsac.envs.spaces import observation_scale
 from qcsac.learn.precision import MasterWeights, full_precision
 
 LOG_STD_MIN = -5.0
 LOG_STD_MAX = 2.0
 _EPS = 1e-6
+
+
+class ObservationScaler(nn.Module):
+    """Divides observations by a fixed scale (``qcsac.envs.spaces.observation_scale``); part
+    of the networks, so a saved policy carries its scale."""
+
+    scale: torch.Tensor
+
+    def __init__(self, scale: np.ndarray) -> None:
+        super().__init__()
+        self.register_buffer("scale", torch.as_tensor(np.asarray(scale, dtype=np.float32)))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Scaled observations."""
+        return obs / self.scale
 
 
 class Actor(MasterWeights):

@@ -4,51 +4,17 @@ On resume the CSV is rewritten atomically up to the checkpoint's episode and Ten
 drops the events after it (``purge_step``), so a resumed run's logs equal an
 uninterrupted one's. TensorBoard's x-axis is env steps (as SB3's and most RL logs'),
 the episode a scalar beside the others, with the training rate ``train/fps``.
-``config.json`` records what produced the run: versions, the git revision with a dirty
-flag, the CPU and its bf16 capability, and digests of the simulator config and the demo
-set.
+What produced the run is ``qcsac.learn.provenance``'s.
 """
 
 from __future__ import annotations
 
 import csv
 import os
-import platform
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 from qcsac.run_folder import METRICS, METRICS_FILE, TENSORBOARD, read_metrics, write_metrics
-
-
-def _git(*args: str) -> str | None:
-    try:
-        return subprocess.run(
-            ["git", *args], capture_output=True, text=True, check=True, cwd=Path(__file__).parent
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
-def versions() -> dict[str, Any]:
-    """Versions of what produced a run, the git revision of the checkout and whether it
-    had uncommitted changes (``git_dirty``; None outside a git checkout)."""
-    import gymnasium
-    import numpy
-    import torch
-
-    rev = _git("rev-parse", "HEAD")
-    status = _git("status", "--porcelain", "--untracked-files=no") if rev is not None else None
-    return {
-        "python": sys.version.split()[0],
-        "platform": platform.platform(),
-        "torch": torch.__version__,
-        "numpy": numpy.__version__,
-        "gymnasium": gymnasium.__version__,
-        "git_revision": rev or "unknown",
-        "git_dirty": None if status is None else bool(status),
-    }
 
 
 class RunLog:

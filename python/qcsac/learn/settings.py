@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from qcsac.run_folder import RunFolderError
+
 METHODS = ("qcsac", "sac", "bcsac", "bc")
 """Learners: QC-SAC, SAC (no demonstrations), BC-SAC (SAC + λ·log π(a_E|s_E)), BC."""
 
@@ -237,3 +239,21 @@ def field_docs() -> dict[str, str]:
         ):
             docs[node.target.id] = " ".join(following.value.value.split())
     return docs
+
+
+def resume_settings(state: dict[str, Any], given: dict[str, Any]) -> TrainSettings:
+    """The saved run's settings with the given :data:`RESUMABLE` ones; any other given
+    value that differs from the saved run is an error naming it."""
+    saved = TrainSettings.from_dict(state["settings"])
+    conflicts = [
+        f"{k} (saved {getattr(saved, k)!r}, given {v!r})"
+        for k, v in given.items()
+        if k not in RESUMABLE and getattr(saved, k) != v
+    ]
+    if conflicts:
+        raise RunFolderError(
+            "--resume continues the saved run; these differ from it: "
+            + "; ".join(conflicts)
+            + f" (only {', '.join(RESUMABLE)} may change)"
+        )
+    return dataclasses.replace(saved, **{k: v for k, v in given.items() if k in RESUMABLE})

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import shutil
 import signal
 import sys
 import threading
@@ -30,36 +29,33 @@ from typing import Any
 import numpy as np
 import torch
 
-from qcsac._io import file_digest, warn
+from qcsac._io import warn
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.learner import Learner
-from qcsac.learn.run_log import RunLog, versions
+from qcsac.learn.provenance import resume_provenance, run_provenance
+from qcsac.learn.run_log import RunLog
 from qcsac.learn.sddu import initial_mean_return, offer_episode
-from qcsac.learn.settings import RESUMABLE, TrainSettings
+from qcsac.learn.settings import TrainSettings, resume_settings
 from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
 from qcsac.run_folder import (
     CHECKPOINT,
     EVALS,
     POLICY,
-    TRAINED_FILES,
     append_jsonl,
+    prepare_folder,
     record_resume,
     trim_evals,
     write_config,
 )
 from qcsac.scoring import held_out_sim_seed, play_episodes, summarize
-from qcsac.sim import BatchSim, Outcome, config_digest
+from qcsac.sim import BatchSim, Outcome
 
 FORMAT = 2
 
 
 class TrainingDivergedError(RuntimeError):
     """A loss became NaN or infinite; the last good checkpoint is kept."""
-
-
-class RunFolderError(ValueError):
-    """The run folder cannot be used as asked (it holds another run, or the flags conflict)."""
 
 
 class TrainingInterruptedError(Exception):
@@ -88,42 +84,10 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
     return demo_set, path
 
 
-def resume_settings(state: dict[str, Any], given: dict[str, Any]) -> TrainSettings:
-    """The saved run's settings with the given :data:`RESUMABLE` ones; any other given
-    value that differs from the saved run is an error naming it."""
-    saved = TrainSettings.from_dict(state["settings"])
-    conflicts = [
-        f"{k} (saved {getattr(saved, k)!r}, given {v!r})"
-        for k, v in given.items()
-        if k not in RESUMABLE and getattr(saved, k) != v
-    ]
-    if conflicts:
-        raise RunFolderError(
-            "--resume continues the saved run; these differ from it: "
-            + "; ".join(conflicts)
-            + f" (only {', '.join(RESUMABLE)} may change)"
-        )
-    return dataclasses.replace(saved, **{k: v for k, v in given.items() if k in RESUMABLE})
-
-
 def check_device(device: str) -> None:
     """A clear error for a device this machine lacks."""
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise ValueError(f"--device {device}: torch sees no CUDA GPU on this machine")
-
-
-def prepare_folder(out: Path, force: bool) -> None:
-    """An empty run folder: an existing run is an error unless ``force`` removes it."""
-    existing = [name for name in TRAINED_FILES if (out / name).exists()]
-    if existing and not force:
-        raise RunFolderError(
-            f"{out} already holds a run ({', '.join(existing)}); continue it with --resume {out}, "
-            "or replace it with --force"
-        )
-    for name in existing:
-        target = out / name
-        shutil.rmtree(target) if target.is_dir() else target.unlink()
-    out.mkdir(parents=True, exist_ok=True)
 
 
 class Trainer:
@@ -172,36 +136,15 @@ class Trainer:
         if resume is not None:
             self._load(resume)
             checkpoint.remove_temporaries(out)
-            self._record_resume()
+            record_resume(out, settings.to_dict(), self.episodes_done, resume_provenance(self.threads))
         else:
             prepare_folder(out, force)
-            write_config(
-                out,
-                {
-                    "settings": settings.to_dict(),
-                    "versions": versions(),
-                    "hardware": self._hardware(precision_check),
-                    "digests": {
-                        "sim_config_sha256": config_digest(self.sim.config()),
-                        "demo_set_sha256": None if demo_path is None else file_digest(demo_path),
-                        "demo_set_path": None if demo_path is None else str(demo_path),
-                    },
-                },
-            )
+            write_config(out, run_provenance(settings, self.threads, precision_check, self.sim.config(), demo_path))
         self.log = RunLog(
             out,
             keep_rows=self.episodes_done if resume is not None else None,
             keep_steps=self.env_steps if resume is not None else None,
         )
-
-    def _hardware(self, precision_check: dict[str, Any] | None = None) -> dict[str, Any]:
-        from qcsac.learn.hardware import capability
-
-        return capability() | {"torch_threads": self.threads, "precision_check": precision_check}
-
-    def _record_resume(self) -> None:
-        provenance = {"versions": versions(), "hardware": self._hardware()}
-        record_resume(self.out, self.settings.to_dict(), self.episodes_done, provenance)
 
     def run(self, progress: bool = True) -> dict[str, Any]:
         """Trains until ``settings.episodes`` episodes are done; returns the final summary.

@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label, _obstacle_end
-from qcsac.oracle.rollout import roll_out
+from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
 from qcsac.sim import BatchSim, Obs, Outcome, full_config
 
@@ -215,7 +215,7 @@ def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.in
 def play_pinned(
     driver: AfterPassDriver, scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None
 ) -> tuple[list[Outcome], NDArray[np.float32], NDArray[np.int64]]:
-    """Each row's first episode on its pinned scenario (``oracle.rollout.roll_out``, up to the
+    """Each row's first episode on its pinned scenario (``oracle.replay.roll_out``, up to the
     timeout): outcome, (N, steps) rewards (0 after its end) and its step count."""
     horizon = math.ceil(float(config["termination"]["timeout"]) / float(config["timing"]["control_dt"]) - 1e-9)
     driver.start(np.arange(len(scenarios), dtype=np.int64), np.zeros((len(scenarios), 0), dtype=np.float32))
@@ -250,8 +250,8 @@ def table(result: dict[str, Any]) -> str:
 
 
 def sheet(label: Label, passing: int, behaviour: Behaviour, path: Any, overrides: dict[str, Any] | None) -> Any:
-    """A contact sheet of one scripted episode (``qcsac.video``), for the audit's report."""
-    from qcsac.video import play_episodes, save_contact_sheet
+    """A contact sheet of one scripted episode (``qcsac.recording``), for the audit's report."""
+    from qcsac.recording import play_episodes, save_contact_sheet
 
     assert label.actions is not None
     driver = AfterPassDriver([label.actions], np.array([passing]), behaviour, full_config(overrides))

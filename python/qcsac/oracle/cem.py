@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.oracle.rollout import Controller, Rollouts, progress_score, roll_out
+from qcsac.oracle.replay import Controller, Rollouts, progress_score, roll_out
 from qcsac.oracle.steering import Steering, counter_steer
 from qcsac.sim import Obs
 

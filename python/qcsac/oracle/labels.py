@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from qcsac._cache import cache_dir
 from qcsac._io import write_atomic
 from qcsac.oracle import cem, manoeuvres
-from qcsac.oracle.rollout import progress_score, roll_out
+from qcsac.oracle.replay import progress_score, roll_out
 from qcsac.scoring import evaluation_scenarios
 from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, config_digest, full_config
 

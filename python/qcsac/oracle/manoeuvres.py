@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.oracle.rollout import Controller
+from qcsac.oracle.replay import Controller
 from qcsac.oracle.steering import Steering, counter_steer, sliding
 
 START_TIMES = (0.0, 0.3, 0.6, 1.0)

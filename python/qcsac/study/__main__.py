@@ -18,6 +18,7 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     oracle's labels where they exist) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
     from qcsac.oracle.labels import labels_for
+    from qcsac.policy import load_policy
     from qcsac.scoring import score
 
     out = run_.path / score_file_name(seed, episodes)
@@ -27,7 +28,8 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     print(f"scoring {run_.name}{again}: {run_.episodes} episodes trained, {episodes} test scenarios", file=sys.stderr)
     digest = policy_digest(run_.path)
     config = run_.settings.get("config") or None
-    summary, _ = score(run_.path, episodes, seed, config, threads, labels=labels_for(None, episodes, seed, config))
+    labels = labels_for(None, episodes, seed, config)
+    summary, _ = score(load_policy(run_.path), run_.path, episodes, seed, config, threads, labels)
     write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed})
 
 

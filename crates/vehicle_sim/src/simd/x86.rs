@@ -15,7 +15,7 @@
 //! 1.89, above this crate's minimum. Eight lanes of several cars at once would be
 //! throughput-bound and could use it.
 
-use crate::simd::Lanes;
+use super::lanes::Lanes;
 use std::arch::x86_64::*;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 

@@ -13,9 +13,9 @@
 //! is computed as the reference computes it. `tests/simd_bit_identity.rs` holds the
 //! two to the same bits.
 
+use super::params::{TireForce, TireParams};
 use crate::fastmath::{atan_lanes, sin_cos_lanes};
 use crate::simd::Lanes;
-use crate::tire::{TireForce, TireParams};
 
 /// The four tires' forces in AVX2 lanes.
 ///

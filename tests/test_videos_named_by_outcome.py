@@ -1,4 +1,4 @@
-"""``qcsac.video``: one file per episode, named by index and outcome, showing the episodes that were scored."""
+"""``qcsac.recording``: one file per episode, named by index and outcome, showing the episodes that were scored."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import pytest
 from PIL import Image
 
 from qcsac.demos import generate
-from qcsac.drawing import View, banner_colour, contact_sheet
-from qcsac.policies import DemonstratorPolicy, zero_policy
+from qcsac.drivers import DemonstratorPolicy, zero_policy
+from qcsac.recording import play_episodes, record_episodes
 from qcsac.sim import BatchSim, Outcome
-from qcsac.video import play_episodes, record_episodes
+from qcsac.topdown import View, banner_colour, contact_sheet
 
 SMALL = View(pixels_per_metre=4.0)
 

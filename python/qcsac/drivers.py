@@ -10,15 +10,12 @@ it calls ``start`` when episodes begin.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import ACTION_SIZE, BatchSim
-
-Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
+from qcsac.sim import ACTION_SIZE, BatchSim, Policy
 
 POLICY_NAMES = ("zero", "random")
 """The reference drivers (``qcsac.rollout`` tabulates these)."""

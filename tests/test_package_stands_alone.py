@@ -38,8 +38,8 @@ def test_env_runs_without_torch(tmp_path: Path) -> None:
         + f"""
 import gymnasium as gym, numpy as np
 import qcsac
-from qcsac.render import record_episode
-from qcsac.policies import zero_policy
+from qcsac.recording import record_episode
+from qcsac.drivers import zero_policy
 env = gym.make(qcsac.ENV_ID, render_mode="rgb_array")
 env.reset(seed=0)
 env.step(env.action_space.sample())

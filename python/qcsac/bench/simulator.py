@@ -41,8 +41,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from qcsac import ENV_ID
 from qcsac._io import write_json
+from qcsac.envs import ENV_ID
 from qcsac.sim import ACTION_SIZE, BatchSim
 
 BATCH_SIZES = (1, 64, 256, 1024)
@@ -331,7 +331,7 @@ def main(argv: list[str] | None = None) -> None:
         _child(int(args.child[0]), int(args.child[1]), float(args.child[2]))
         return
     if args.learner:
-        from qcsac.learn import bench as learner_bench
+        from qcsac.bench import learner as learner_bench
 
         summary = learner_bench.run(args.seconds, args.precision)
         for key in ("learner", "precision_ab"):

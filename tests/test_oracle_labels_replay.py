@@ -26,7 +26,7 @@ from qcsac.oracle.labels import (
     load_labels,
     replay,
 )
-from qcsac.oracle.rollout import roll_out
+from qcsac.oracle.replay import roll_out
 from qcsac.scoring import EVAL_SEED_BASE, evaluation_batch, evaluation_scenarios, split_by_avoidability
 from qcsac.sim import BENCHMARK_VERSION, Outcome, config_digest, default_config
 

@@ -123,7 +123,7 @@ def test_evaluate_applies_vecnormalize_statistics_beside_the_zip(tmp_path: Path)
 @pytest.mark.sb3
 def test_scaled_observation_is_the_benchmarks_scale() -> None:
     from qcsac.envs.sb3 import ScaledObservation
-    from qcsac.learn.obs_scale import observation_scale
+    from qcsac.envs.spaces import observation_scale
 
     venv = BatchVecEnv(1, seed=0)
     extractor = ScaledObservation(venv.observation_space)

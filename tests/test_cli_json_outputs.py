@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from qcsac import bench, rollout
+from qcsac import rollout
+from qcsac.bench import simulator as bench
 from qcsac.sim import Outcome
 
 

@@ -288,7 +288,7 @@ def test_two_updates_equal_the_plain_reference(name: str) -> None:
 
 
 def test_scale_matches_the_documented_divisors() -> None:
-    from qcsac.learn.obs_scale import observation_scale
+    from qcsac.envs.spaces import observation_scale
 
     state = [math.radians(37.0), 20.0, 5.0, 5.0, 5.25, math.pi, 1.0, math.radians(450.0)]
     expected = np.array(state + [100.0] * 90, dtype=np.float32)

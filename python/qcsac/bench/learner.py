@@ -13,7 +13,7 @@ of whole training runs (simulator, replay sampling and update) summed over a 2-r
 at torch's default threads. Stacked seeds (several seeds' networks in one batched pass)
 are not implemented, so that axis is reported as such.
 
-``python -m qcsac.learn.bench [--seconds S] [--precision fp32 bf16] [--json PATH]``.
+``python -m qcsac.bench.learner [--seconds S] [--precision fp32 bf16] [--json PATH]``.
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ def _training_processes(count: int, threads: int | None, precision: str, seconds
     env = dict(os.environ)
     if threads is not None:
         env.update(OMP_NUM_THREADS=str(threads), MKL_NUM_THREADS=str(threads))
-    code = f"from qcsac.learn.bench import training_rate; print(training_rate({precision!r}, {seconds!r}))"
+    code = f"from qcsac.bench.learner import training_rate; print(training_rate({precision!r}, {seconds!r}))"
     procs = [
         subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True) for _ in range(count)
     ]
@@ -244,7 +244,7 @@ def run(
 
 def main(argv: list[str] | None = None) -> None:
     """Command line: measure, print each row, optionally write JSON."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.learn.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m qcsac.bench.learner", description=__doc__)
     parser.add_argument("--seconds", type=float, default=2.0, help="measuring time per case [s] (default: 2)")
     parser.add_argument("--precision", nargs="+", choices=PRECISIONS, help="precisions (default: all)")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the precision A/B (default: 5)")

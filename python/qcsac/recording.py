@@ -9,7 +9,7 @@ pinned instead.
 
 Formats: ``"mp4"`` (H.264 through imageio-ffmpeg: ``pip install 'qcsac[video]'``) or
 ``"gif"`` (pillow only). ``contact_sheets=True`` also writes each episode's contact sheet
-(``qcsac.drawing.contact_sheet``) beside its video as a PNG of the same name. Each file is
+(``qcsac.topdown.contact_sheet``) beside its video as a PNG of the same name. Each file is
 written under a temporary name and renamed into place, so an interrupted recording leaves
 no half-written video; nothing is created before the arguments are checked.
 """
@@ -26,10 +26,10 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image
 
-from qcsac.drawing import RENDER_FPS, FrameArray, Hud, View, contact_sheet, draw_scene
+from qcsac.drivers import EpisodicPolicy
 from qcsac.extras import require
-from qcsac.policies import EpisodicPolicy, Policy
-from qcsac.sim import OUTCOME_LABELS, BatchSim, Outcome
+from qcsac.sim import OUTCOME_LABELS, BatchSim, Outcome, Policy
+from qcsac.topdown import RENDER_FPS, FrameArray, Hud, View, contact_sheet, draw_scene
 
 VideoFormat = Literal["mp4", "gif"]
 FORMATS: tuple[VideoFormat, ...] = ("mp4", "gif")
@@ -176,6 +176,46 @@ def record_episodes(
             out.rmdir()
         raise
     return paths
+
+
+@dataclass(frozen=True)
+class Episode:
+    """What a recorded episode did."""
+
+    outcome: str
+    steps: int
+    episode_return: float
+    path: str
+
+
+def record_episode(
+    policy: Policy,
+    path: str | Path,
+    *,
+    seed: int = 0,
+    config: dict[str, Any] | None = None,
+    scenario: dict[str, Any] | None = None,
+    view: View | None = None,
+    sheet: str | Path | None = None,
+    title: str = "",
+) -> Episode:
+    """Runs episode 0 of ``seed`` (or the pinned ``scenario``) and writes its frames to ``path`` (.gif or .mp4).
+
+    ``sheet`` also writes the episode's contact sheet there (PNG).
+    """
+    path = Path(path)
+    if path.suffix not in (".gif", ".mp4"):
+        raise ValueError(f"path must end in .gif or .mp4, got {path.name!r}")
+    check_format(path.suffix[1:])
+    BatchSim(1, seed=0, config=config, threads=1)  # an invalid config fails before anything is written
+    pins = None if scenario is None else [scenario]
+    trace = play_episodes(policy, seed=seed, episodes=1, config=config, scenarios=pins, title=title)[0]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_video(trace.frames(view), path)
+    if sheet is not None:
+        Path(sheet).parent.mkdir(parents=True, exist_ok=True)
+        save_contact_sheet(list(trace.frames(view)), sheet)
+    return Episode(outcome=trace.outcome, steps=trace.steps, episode_return=trace.episode_return, path=str(path))
 
 
 def write_video(frames: Iterable[FrameArray], path: str | os.PathLike[str]) -> Path:

@@ -56,7 +56,7 @@ def test_missing_optional_package(
     def missing(module: str, extra: str, purpose: str) -> None:
         raise MissingExtraError(f"{purpose} needs {module}: pip install 'qcsac[{extra}]'")
 
-    monkeypatch.setattr("qcsac.video.require", missing)
+    monkeypatch.setattr("qcsac.recording.require", missing)
     status = render.cli(["--out", str(tmp_path / "e.mp4")])
     one_line_error(capsys, status, render.PROG, "qcsac[video]")
     assert list(tmp_path.iterdir()) == []

@@ -12,7 +12,10 @@ import pytest
 from PIL import Image
 
 from helpers import ENV_ID
-from qcsac.drawing import (
+from qcsac.drivers import zero_policy
+from qcsac.recording import record_episode
+from qcsac.sim import BatchSim, Outcome
+from qcsac.topdown import (
     BRAKE,
     CAR,
     FAILURE_BANNER,
@@ -28,9 +31,6 @@ from qcsac.drawing import (
     banner_colour,
     draw_scene,
 )
-from qcsac.policies import zero_policy
-from qcsac.render import record_episode
-from qcsac.sim import BatchSim, Outcome
 
 
 def pixels_of(frame: np.ndarray, *colours: tuple[int, int, int]) -> np.ndarray:
@@ -286,7 +286,7 @@ def test_the_car_is_anti_aliased_and_its_heading_shows_above_the_velocity() -> N
 
 
 def test_hud_shows_return_reward_terms_cross_track_and_the_nearest_obstacle() -> None:
-    from qcsac.drawing import obstacle_gap
+    from qcsac.topdown import obstacle_gap
 
     hud = Hud(step=3, time=0.15, speed=19.4, side_slip=0.0, yaw_rate=0.0, steer_wheel_angle=0.0,
               episode_return=12.34, reward_terms=(0.5, 0.97, 0.8, 0.0), cross_track=-1.25)  # fmt: skip

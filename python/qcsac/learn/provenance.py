@@ -1,0 +1,76 @@
+"""What produced a run, for its ``config.json``: the settings, versions, the git revision
+with a dirty flag, the CPU and its bf16 capability, torch's threads, train's precision
+check, and digests of the simulator config and the demo set. Each resume appends the
+versions and hardware it ran on (``qcsac.run_folder.record_resume``)."""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from qcsac._io import file_digest
+from qcsac.learn.hardware import capability
+from qcsac.learn.settings import TrainSettings
+from qcsac.sim import config_digest
+
+
+def _git(*args: str) -> str | None:
+    try:
+        return subprocess.run(
+            ["git", *args], capture_output=True, text=True, check=True, cwd=Path(__file__).parent
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def versions() -> dict[str, Any]:
+    """Versions of what produced a run, the git revision of the checkout and whether it
+    had uncommitted changes (``git_dirty``; None outside a git checkout)."""
+    import gymnasium
+    import numpy
+    import torch
+
+    rev = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--untracked-files=no") if rev is not None else None
+    return {
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "torch": torch.__version__,
+        "numpy": numpy.__version__,
+        "gymnasium": gymnasium.__version__,
+        "git_revision": rev or "unknown",
+        "git_dirty": None if status is None else bool(status),
+    }
+
+
+def hardware(threads: int, precision_check: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The CPU, torch's view of its bf16 capability, the threads and train's precision check."""
+    return capability() | {"torch_threads": threads, "precision_check": precision_check}
+
+
+def run_provenance(
+    settings: TrainSettings,
+    threads: int,
+    precision_check: dict[str, Any] | None,
+    sim_config: dict[str, Any],
+    demo_path: Path | None,
+) -> dict[str, Any]:
+    """A new run's ``config.json``."""
+    return {
+        "settings": settings.to_dict(),
+        "versions": versions(),
+        "hardware": hardware(threads, precision_check),
+        "digests": {
+            "sim_config_sha256": config_digest(sim_config),
+            "demo_set_sha256": None if demo_path is None else file_digest(demo_path),
+            "demo_set_path": None if demo_path is None else str(demo_path),
+        },
+    }
+
+
+def resume_provenance(threads: int) -> dict[str, Any]:
+    """What a resume appends to ``config.json``: what it runs on."""
+    return {"versions": versions(), "hardware": hardware(threads)}
