@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from qcsac.oracle.labels import Label, _obstacle_end
 from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
-from qcsac.sim import BatchSim, Obs, Outcome, full_config
+from qcsac.sim import OUTCOME_LABELS, BatchSim, Obs, Outcome, full_config
 
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
@@ -238,7 +238,7 @@ def verdict(rows: dict[str, Any]) -> dict[str, Any]:
 
 def table(result: dict[str, Any]) -> str:
     """The audit as a Markdown table: v2's outcome mix and mean return, and the grip window's."""
-    names = ["success", "collision", "offroad", "spin", "stalled", "timeout"]
+    names = [label for label in OUTCOME_LABELS if label != "running"]
     head = ["driver", "mean return", *names, "mean return (window)", "no_grip (window)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, row in result["behaviours"].items():

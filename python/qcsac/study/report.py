@@ -27,6 +27,7 @@ import numpy as np
 
 from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
+from qcsac.sim import OUTCOME_LABELS
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import interval_estimates, iqm_interval
 
@@ -46,7 +47,7 @@ FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
 PAPER_SUCCESS = {"QC-SAC": 0.818, "BC-SAC": 0.346, "SAC": 0.190, "BC": 0.0}
 """The paper's Table I (500 test episodes, one run each as far as the paper says)."""
 ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in names))
-FAILURES = ("collision", "offroad", "spin", "stalled", "timeout")
+FAILURES = tuple(label for label in OUTCOME_LABELS if label not in ("running", "success"))
 CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
 NOT_COMPARED = frozenset({"episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every"})
 
