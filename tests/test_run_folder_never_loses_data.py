@@ -272,7 +272,7 @@ def test_resume_drops_a_torn_eval_line_and_rewrites_atomically(
 def test_the_status_rate_is_windowed_not_cumulative() -> None:
     # 1,000 steps/s for a minute before learning starts, then 20 steps/s: the rate the
     # status line shows follows the last 30 s, not the run's average since the start.
-    from qcsac.learn.trainer import Rate
+    from qcsac.learn.progress import Rate
 
     rate, t, steps = Rate(), 0.0, 0
     for _ in range(60):
@@ -283,3 +283,25 @@ def test_the_status_rate_is_windowed_not_cumulative() -> None:
         t, steps = t + 1.0, steps + 20
         fps = rate.add(t, steps)
     assert fps == pytest.approx(20.0) and 29.0 <= rate.window_s <= 31.0
+
+
+def test_the_bar_restarts_when_learning_starts_and_counts_each_episode_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    import io
+    import sys
+
+    from qcsac.learn.progress import Progress
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    terminal = Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    shown = Progress(total=10, done=0, learning=False, status_every=2, show=True)
+    for k in range(10):
+        row = {"return": float(k), "outcome": "success" if k % 2 else "spin"}
+        shown.episodes_ended([row], k, k + 1, env_steps=50 * (k + 1), updates=10 * (k >= 5), last_eval=None)
+    shown.close()
+    frames = [f for f in terminal.getvalue().replace("\r", "\n").splitlines() if "ep" in f]
+    assert any(f.lstrip().startswith("50%") and "?ep/s" in f for f in frames)  # the ETA started over
+    assert frames[-1].lstrip().startswith("100%") and "10/10" in frames[-1] and "succ 0.50" in frames[-1]

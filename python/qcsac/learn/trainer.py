@@ -17,10 +17,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import signal
-import sys
 import threading
 import time
-from collections import deque
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -33,6 +31,7 @@ from qcsac._io import warn
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.learner import Learner
+from qcsac.learn.progress import Progress, crossed
 from qcsac.learn.provenance import resume_provenance, run_provenance
 from qcsac.learn.run_log import RunLog
 from qcsac.learn.sddu import initial_mean_return, offer_episode
@@ -153,11 +152,8 @@ class Trainer:
         episodes on stderr. Raises :class:`TrainingInterruptedError` after Ctrl-C or SIGTERM
         (with a checkpoint written)."""
         s = self.settings
-        bar = self._bar() if progress and sys.stderr.isatty() else None
-        recent: deque[tuple[float, bool]] = deque(maxlen=100)
+        shown = Progress(s.episodes, self.episodes_done, self.updates > 0, s.status_every, progress)
         start = time.perf_counter() - self.wall
-        rate = Rate()
-        learning = self.updates > 0
         try:
             with self._stop_requests():
                 while self.episodes_done < s.episodes:
@@ -170,36 +166,22 @@ class Trainer:
                         )
                     before = self.episodes_done
                     finished = self._iteration(start)
-                    for row in finished:
-                        recent.append((float(row["return"]), row["outcome"] == "success"))
-                    if finished:
-                        fps = rate.add(time.perf_counter(), self.env_steps)
+                    fps = shown.episodes_ended(
+                        finished, before, self.episodes_done, self.env_steps, self.updates, self.last_eval
+                    )
+                    if fps is not None:
                         self.log.rate(self.env_steps, fps)
-                    if bar is not None and not learning and self.updates > 0:
-                        # Episodes before learning starts are fast: the bar's ETA starts over.
-                        learning = True
-                        bar.close()
-                        bar = self._bar()
-                    if bar is not None and finished:
-                        bar.update(self.episodes_done - before)
-                        bar.set_postfix_str(self._postfix(recent, rate), refresh=False)
-                    elif progress and bar is None and _crossed(before, self.episodes_done, s.status_every):
-                        print(self._status_line(recent, rate), file=sys.stderr, flush=True)
-                    if _crossed(before, self.episodes_done, s.eval_every):
+                    if crossed(before, self.episodes_done, s.eval_every):
                         summary = self.evaluate_held_out()
                         self.log.evaluation(self.env_steps, summary)
                         append_jsonl(self.out / EVALS, {"episode": self.episodes_done, **summary})
                         self.last_eval = (self.episodes_done, float(summary["success_rate"]))
-                        if progress:
-                            line = f"episode {self.episodes_done}: held-out success {summary['success_rate']:.3f}"
-                            line += f" ({summary['episodes']} scenarios)"
-                            bar.write(line, file=sys.stderr) if bar is not None else print(line, file=sys.stderr)
-                    if _crossed(before, self.episodes_done, s.checkpoint_every) or self.episodes_done >= s.episodes:
+                        shown.evaluation(self.episodes_done, summary)
+                    if crossed(before, self.episodes_done, s.checkpoint_every) or self.episodes_done >= s.episodes:
                         self.wall = time.perf_counter() - start
                         self.save()
         finally:
-            if bar is not None:
-                bar.close()
+            shown.close()
             self.log.close()
         if self.updates == 0:
             warn(
@@ -231,27 +213,6 @@ class Trainer:
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
-
-    def _bar(self) -> Any:
-        from tqdm import tqdm
-
-        s = self.settings
-        return tqdm(total=s.episodes, initial=self.episodes_done, unit="ep", dynamic_ncols=True, smoothing=0.05)
-
-    def _postfix(self, recent: deque[tuple[float, bool]], rate: Rate) -> str:
-        means = _recent_means(recent)
-        return f"steps {self.env_steps} | {rate.fps:.0f}/s | ret {means['ret']} | succ {means['success']}"
-
-    def _status_line(self, recent: deque[tuple[float, bool]], rate: Rate) -> str:
-        means = _recent_means(recent)
-        line = (
-            f"episode {self.episodes_done}/{self.settings.episodes} | env steps {self.env_steps} | "
-            f"{rate.fps:.0f} steps/s (last {rate.window_s:.0f} s) | return {means['ret']} | "
-            f"success {means['success']} (last {len(recent)})"
-        )
-        if self.last_eval is not None:
-            line += f" | held-out success {self.last_eval[1]:.3f} (episode {self.last_eval[0]})"
-        return line
 
     def _iteration(self, start: float) -> list[dict[str, Any]]:
         s = self.settings
@@ -375,35 +336,3 @@ class Trainer:
         torch.set_rng_state(state["torch_rng"])
         self.last_eval = state["last_eval"]
         trim_evals(self.out, self.episodes_done)
-
-
-class Rate:
-    """Env steps per second over the last :data:`WINDOW_S` seconds (at least two episode ends),
-    not since the start: the rate changes once learning starts and as episodes grow."""
-
-    WINDOW_S = 30.0
-
-    def __init__(self) -> None:
-        self.marks: deque[tuple[float, int]] = deque()
-        self.fps = 0.0
-        self.window_s = 0.0
-
-    def add(self, now: float, env_steps: int) -> float:
-        """Notes an episode end at ``now`` with ``env_steps`` done; returns the windowed rate."""
-        self.marks.append((now, env_steps))
-        while len(self.marks) > 2 and now - self.marks[1][0] >= self.WINDOW_S:
-            self.marks.popleft()
-        (t0, s0), (t1, s1) = self.marks[0], self.marks[-1]
-        self.window_s = t1 - t0
-        self.fps = (s1 - s0) / self.window_s if self.window_s > 0 else 0.0
-        return self.fps
-
-
-def _recent_means(recent: deque[tuple[float, bool]]) -> dict[str, str]:
-    if not recent:
-        return {"ret": "-", "success": "-"}
-    return {"ret": f"{np.mean([r[0] for r in recent]):.1f}", "success": f"{np.mean([r[1] for r in recent]):.2f}"}
-
-
-def _crossed(before: int, after: int, every: int) -> bool:
-    return every > 0 and after // every > before // every
