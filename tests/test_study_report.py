@@ -226,9 +226,11 @@ def study_run(root: Path, method: str, seed: int, success: int, **settings: obje
     )
     failures = {o: {"avoidable": 1, "not_found": 2} for o in ("collision", "offroad", "spin", "stalled", "timeout")}
     oracle = {"avoidable": 40, "success_on_avoidable": success, "success_among_avoidable": success / 40,
-              "failures": failures}  # fmt: skip
+              "success_on_not_found": 0, "failures": failures}  # fmt: skip
+    # Seed s succeeds in scenarios s, s + 1, …: the runs of a configuration overlap.
+    outcomes = ["success" if seed <= k < seed + success else "collision" for k in range(50)]
     score = {"episodes": 50, "success": success, "success_rate": success / 50, "run_episodes": 100,
-             "policy_sha256": None, "oracle": oracle}  # fmt: skip
+             "policy_sha256": None, "oracle": oracle, "episode_outcomes": outcomes}  # fmt: skip
     (run / score_file_name(0, 50)).write_text(json.dumps(score))
     return run
 
@@ -260,6 +262,14 @@ def test_the_report_is_table_one_and_fig_7_the_same_every_time(tmp_path: Path) -
     assert rows["QC-SAC"]["iqm"]["runs"] == 5 and rows["SAC"]["paper"] == 0.19
     assert list(rows) == ["QC-SAC", "SAC", "BC + SDDU", "QC-SAC w/o SDDU"]
     assert (first / "fig7a.png").stat().st_size > 30_000
+    # Seed s of QC-SAC succeeds in scenarios s … s + 9 up to 4 … 48: together 0-48.
+    # SAC's in s … s + 1 up to 4 … 12: 0-12; BC + SDDU's in none; QC-SAC w/o SDDU's in 0-6.
+    assert rows["QC-SAC"]["solved"] == list(range(49)) and len(rows["SAC"]["solved"]) == 13
+    assert "Test scenarios solved by at least one seed: QC-SAC 49, SAC 13, BC + SDDU 0, QC-SAC w/o SDDU 7" in "".join(
+        table
+    )
+    assert "by at least one run of these: 49." in "".join(table)
+    assert "no way through: 0 in 16 runs (no run beats the oracle)." in "".join(table)
 
 
 def test_the_report_refuses_runs_of_different_studies(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -8,7 +8,9 @@ no timestamps in the PNGs).
 - ``table1.md``: per configuration, the paper's figure beside ours: test success per
   seed, its mean, the IQM with rliable's stratified-bootstrap 95% interval over runs
   (four runs or more), success among the oracle's avoidable scenarios, each failure
-  outcome split avoidable / not found (mean per run), episodes, env steps, hours.
+  outcome split avoidable / not found (mean per run), episodes, env steps, hours; below
+  it, the test scenarios each configuration's seeds solve together, and the successes in
+  scenarios the oracle found no way through (a check of the oracle: none, if it is right).
 - ``fig7a.png`` (the four methods), ``fig7b.png`` (the baselines with QNfD and SDDU),
   ``fig7c.png`` (QC-SAC's ablations), each with four panels: training return against
   episode (a moving mean, then mean ± std over seeds, as the paper; seeds faint),
@@ -108,6 +110,10 @@ class Row:
     env_steps: float
     hours: float
     paper: float | None
+    solved: list[int] | None
+    """Test scenarios (indices) that at least one of its runs succeeds in."""
+    success_not_found: int | None
+    """Successes, over its runs, in scenarios the oracle found no way through (its bound: 0)."""
 
 
 def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
@@ -142,9 +148,19 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
                 env_steps=float(np.mean([r.env_steps for r in runs])),
                 hours=float(np.mean([r.wall_s for r in runs])) / 3600,
                 paper=PAPER_SUCCESS.get(name),
+                solved=sorted(set().union(*(_successes(t) for t in scored)))
+                if complete and all("episode_outcomes" in t for t in scored)
+                else None,
+                success_not_found=sum(int(t["oracle"]["success_on_not_found"]) for t in scored)
+                if split and all("success_on_not_found" in t["oracle"] for t in scored)
+                else None,
             )
         )
     return rows
+
+
+def _successes(test: dict[str, Any]) -> set[int]:
+    return {k for k, outcome in enumerate(test["episode_outcomes"]) if outcome == "success"}
 
 
 def _pct(x: float | None) -> str:
@@ -184,7 +200,29 @@ def markdown(rows: list[Row]) -> str:
             f"{r.hours:.2f}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + footnotes(rows)
+
+
+def footnotes(rows: list[Row]) -> str:
+    """What the runs solve together, and whether any beat the oracle's bound."""
+    lines = []
+    solved = [r for r in rows if r.solved is not None]
+    if solved:
+        union = set().union(*(r.solved or [] for r in solved))
+        lines.append(
+            "\nTest scenarios solved by at least one seed: "
+            + ", ".join(f"{r.name} {len(r.solved or [])}" for r in solved)
+            + f"; by at least one run of these: {len(union)}."
+        )
+    bounded = [r for r in rows if r.success_not_found is not None]
+    if bounded:
+        runs = sum(len(r.seeds) for r in bounded)
+        found = sum(r.success_not_found or 0 for r in bounded)
+        lines.append(
+            f"\nSuccesses in the scenarios the oracle found no way through: {found} in {runs} runs"
+            + (" (no run beats the oracle)." if found == 0 else " (these scenarios were avoidable after all).")
+        )
+    return "\n".join(lines) + ("\n" if lines else "")
 
 
 def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
