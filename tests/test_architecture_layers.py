@@ -25,9 +25,10 @@ def _tool() -> ModuleType:
 
 
 ig = _tool()
-pytest.importorskip("grimp")
+needs_grimp = pytest.mark.skipif(importlib.util.find_spec("grimp") is None, reason="grimp comes with the dev extra")
 
 
+@needs_grimp
 def test_every_unit_of_the_package_sits_in_a_layer_and_imports_only_below_it() -> None:
     graph = ig.python_graph()
     rows = ig.python_rows(graph)
@@ -37,6 +38,7 @@ def test_every_unit_of_the_package_sits_in_a_layer_and_imports_only_below_it() -
     assert ig.arrows_up(graph, rows) == []
 
 
+@needs_grimp
 def test_nothing_imports_the_package_init() -> None:
     import grimp
 
@@ -44,8 +46,15 @@ def test_nothing_imports_the_package_init() -> None:
     assert graph.find_modules_that_directly_import("qcsac") == set()
 
 
-def test_no_module_graph_has_a_circle() -> None:
+@needs_grimp
+def test_the_package_has_no_circle_among_units_or_modules() -> None:
     assert ig.cycles(ig.python_graph()) == []
+    modules = ig.python_module_graph()
+    assert len(modules) > 80
+    assert ig.cycles(modules) == []
+
+
+def test_the_crates_have_no_circle() -> None:
     for crate in ig.CRATES:
         graph = ig.rust_graph(crate)
         assert len(graph) > 5
@@ -71,6 +80,28 @@ def test_the_tool_finds_circles_and_arrows_up() -> None:
 
 
 def test_rust_paths_resolve_through_braces_super_and_children() -> None:
-    assert sorted(ig._use_paths("use crate::{a::{B, c::D}, e as f};")) == ["crate::a::B", "crate::a::c::D", "crate::e"]
+    assert sorted(ig._use_paths("use crate::{a::{B, c::D}, e as f};")) == [
+        ("crate::a::B", "B"),
+        ("crate::a::c::D", "D"),
+        ("crate::e", "f"),
+    ]
     text = "#[cfg(test)]\nmod tests { use super::*; fn f() { crate::x::y(); } }\nfn g() {}"
     assert "crate::x" not in ig._without_tests(text) and "fn g" in ig._without_tests(text)
+
+
+def test_a_circle_through_a_used_module_is_found(tmp_path: Path) -> None:
+    # x names tire::lanes through `use crate::tire`, and tire::lanes names x: a circle.
+    files = {
+        "lib.rs": "mod tire;\nmod x;\n",
+        "x.rs": "use crate::tire;\npub fn f() { tire::lanes::g(); }\n",
+        "tire/mod.rs": "pub mod lanes;\n",
+        "tire/lanes.rs": "pub fn g() { crate::x::f(); }\n",
+        "other.rs": "use std::simd::lanes;\nfn h() { ::core::lanes::h(); }\n",
+    }
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    graph = ig.crate_graph(tmp_path)
+    assert graph["x"] == {"tire", "tire::lanes"} and graph["tire::lanes"] == {"x"}
+    assert graph["other"] == set(), "another crate's path is no edge"
+    assert ["tire::lanes", "x", "tire::lanes"] in ig.cycles(graph)

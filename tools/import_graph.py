@@ -53,6 +53,17 @@ def python_graph() -> Graph:
     return units
 
 
+def python_module_graph() -> Graph:
+    """Every qcsac module → the qcsac modules it imports, less a package's imports of its
+    own modules (an ``__init__`` re-exporting them is the one arrow down from a parent)."""
+    import grimp
+
+    graph = grimp.build_graph("qcsac", cache_dir=None)
+    return {
+        m: {t for t in graph.find_modules_directly_imported_by(m) if not t.startswith(m + ".")} for m in graph.modules
+    }
+
+
 def _rust_modules(src: Path) -> dict[str, Path]:
     """``a::b`` → its file, for every file of a crate's ``src`` (``lib`` is the crate root)."""
     modules = {}
@@ -64,15 +75,18 @@ def _rust_modules(src: Path) -> dict[str, Path]:
     return modules
 
 
-def _use_paths(text: str) -> list[str]:
-    """Every path a ``use`` declaration names, its brace groups expanded."""
+def _use_paths(text: str) -> list[tuple[str, str]]:
+    """Every path a ``use`` declaration names, its brace groups expanded, with the name it
+    is bound to (its last segment, or what follows ``as``)."""
     paths = []
 
     def expand(prefix: str, tree: str) -> None:
         tree = tree.strip()
         head, brace, rest = tree.partition("{")
         if not brace:
-            paths.append(prefix + tree.split(" as ")[0].strip())
+            path, _, alias = tree.partition(" as ")
+            path = prefix + path.strip()
+            paths.append((path, alias.strip() or path.split("::")[-1]))
             return
         body = rest[: rest.rfind("}")]
         depth, start = 0, 0
@@ -85,38 +99,63 @@ def _use_paths(text: str) -> list[str]:
                 start = i + 1
 
     for tree in re.findall(r"\buse\s+([^;]+);", text):
-        expand("", tree)
+        expand("", " ".join(tree.split()))
     return paths
 
 
+def _relative(name: str, text: str) -> list[str]:
+    """Every path in ``text`` that starts with the bare ``name`` (not inside another path)."""
+    return re.findall(rf"(?<![:\w])({name}(?:::\w+)+)", text)
+
+
 def rust_graph(crate: str) -> Graph:
-    """A crate's modules (``lib`` its root) → the modules of the same crate they name."""
-    src = ROOT / "crates" / crate / "src"
+    """The module graph of one of the workspace's crates."""
+    return crate_graph(ROOT / "crates" / crate / "src")
+
+
+def crate_graph(src: Path) -> Graph:
+    """The modules of the crate in ``src`` (``lib`` its root) → the modules of the same crate
+    they name: through ``use`` declarations, ``crate::``/``super::``/``self::`` paths, paths
+    through the module's child modules, and paths through a module a ``use`` brought in."""
     modules = _rust_modules(src)
     graph: Graph = {m: set() for m in modules}
     for module, path in modules.items():
         text = _without_tests(re.sub(r"//[^\n]*", "", path.read_text()))
         here = [] if module == "lib" else module.split("::")
         children = re.findall(r"^\s*(?:pub(?:\([^)]*\))?\s+)?mod\s+(\w+)\s*;", text, re.M)
-        named = _use_paths(text) + re.findall(r"\b((?:crate|super|self)(?:::\w+)+)", text)
-        named += [m.group(0) for child in children for m in re.finditer(rf"\b{child}(?:::\w+)+", text)]
-        for name in named:
-            segments = name.replace(" ", "").split("::")
-            if segments[0] == "crate":
-                base, segments = [], segments[1:]
-            elif segments[0] in ("super", "self"):
-                base = list(here)
-                while segments and segments[0] in ("super", "self"):
-                    if segments.pop(0) == "super" and base:  # lib.rs: `super` of an inline module
-                        base.pop()
-            elif segments[0] in children:
-                base = list(here)
-            else:
+
+        uses = _use_paths(text)
+        paths = [p for p, _ in uses] + re.findall(r"\b((?:crate|super|self)(?:::\w+)+)", text)
+        paths += [p for child in children for p in _relative(child, text)]
+        named = [_absolute(p, here, children) for p in paths]
+        # A module brought in by `use` (`use crate::tire;` then `tire::lanes::f()`).
+        for p, alias in uses:
+            used = _absolute(p, here, children)
+            if used is not None and "::".join(used) in modules and alias not in children:
+                named += [used + q.split("::")[1:] for q in _relative(alias, text)]
+        for segments in named:
+            if segments is None:
                 continue  # another crate's path
-            target = _longest_module(base + segments, modules)
+            target = _longest_module(segments, modules)
             if target != module:
                 graph[module].add(target)
     return graph
+
+
+def _absolute(path: str, here: list[str], children: list[str]) -> list[str] | None:
+    """The crate-rooted segments of ``path`` named in module ``here`` (None: another crate's)."""
+    segments = path.replace(" ", "").split("::")
+    if segments[0] == "crate":
+        return segments[1:]
+    if segments[0] in ("super", "self"):
+        base = list(here)
+        while segments and segments[0] in ("super", "self"):
+            if segments.pop(0) == "super" and base:  # lib.rs: `super` of an inline module
+                base.pop()
+        return base + segments
+    if segments[0] in children:
+        return here + segments
+    return None
 
 
 def _longest_module(segments: list[str], modules: dict[str, Path]) -> str:
@@ -205,7 +244,7 @@ def draw(graph: Graph, rows: list[list[str]], title: str, path: Path, into_last_
             rows[i].sort(key=lambda n: _mean([pos[a] for a in pos if n in graph[a]], 0.5))
         for i in range(len(rows) - 2, -1, -1):
             pos = {n: k / max(1, len(rows[i + 1]) - 1) for k, n in enumerate(rows[i + 1])}
-            rows[i].sort(key=lambda n: _mean([pos[t] for t in graph[n] if t in pos], 0.5))
+            rows[i].sort(key=lambda n: _mean([pos[t] for t in sorted(graph[n]) if t in pos], 0.5))
     width = max(len(r) for r in rows)
     xy = {}
     for i, names in enumerate(rows):
@@ -213,8 +252,8 @@ def draw(graph: Graph, rows: list[list[str]], title: str, path: Path, into_last_
             xy[name] = ((k + 0.5) * width / len(names), -i)
     fig, ax = plt.subplots(figsize=(max(8.0, 1.9 * width), 1.25 * len(rows) + 1.2))
     last = set(rows[-1])
-    for a, targets in graph.items():
-        for b in targets:
+    for a, targets in sorted(graph.items()):
+        for b in sorted(targets):
             if b in last and not into_last_row:
                 continue
             ax.add_patch(
@@ -247,7 +286,7 @@ def draw(graph: Graph, rows: list[list[str]], title: str, path: Path, into_last_
     ax.set_title(title, fontsize=13)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=90, metadata={"Software": None})  # the same bytes every time
     plt.close(fig)
 
 

@@ -29,19 +29,19 @@ from qcsac.sim import ACTION_SIZE, BatchSim, Obs
 STATE_ENTRIES = tuple(entry.name.lower() for entry in Obs if entry < Obs.RAYS)
 """The vehicle-state entries, in observation order (``qcsac.sim.Obs``, read from Rust)."""
 
-STATE_SCALE = (
-    math.radians(37.0),  # side slip β: the spin threshold
-    20.0,  # v_long [m/s]: about the 70 km/h entry speed
-    5.0,  # a_long [m/s²]: about the grip limit on μ = 0.5
-    5.0,  # a_lat [m/s²]
-    5.25,  # cross-track error d [m]: the road's half width
-    math.pi,  # heading error ψ [rad]
-    1.0,  # yaw rate [rad/s]
-    math.radians(450.0),  # steering-wheel angle [rad]: the end stop
-)
-"""A typical magnitude of each vehicle-state entry, in observation order (asserted on import)."""
-if len(STATE_SCALE) != len(STATE_ENTRIES):
-    raise ImportError(f"{len(STATE_SCALE)} state scales for {len(STATE_ENTRIES)} state entries")
+STATE_SCALE = {
+    "side_slip": math.radians(37.0),  # β: the spin threshold
+    "v_long": 20.0,  # [m/s]: about the 70 km/h entry speed
+    "a_long": 5.0,  # [m/s²]: about the grip limit on μ = 0.5
+    "a_lat": 5.0,  # [m/s²]
+    "cross_track": 5.25,  # d [m]: the road's half width
+    "heading": math.pi,  # heading error ψ [rad]
+    "yaw_rate": 1.0,  # [rad/s]
+    "steer_wheel_angle": math.radians(450.0),  # [rad]: the end stop
+}
+"""A typical magnitude of each vehicle-state entry, by name (checked against the layout on import)."""
+if set(STATE_SCALE) != set(STATE_ENTRIES):
+    raise ImportError(f"state scales {sorted(STATE_SCALE)} do not name the state entries {STATE_ENTRIES}")
 RAY_SCALE = 100.0
 """Ray distances [m]: the sensor's range."""
 
@@ -74,7 +74,7 @@ def action_space() -> spaces.Box[np.float32]:
 
 def observation_scale(observation_size: int) -> np.ndarray:
     """The divisor of every observation entry, float32."""
-    rays = observation_size - len(STATE_SCALE)
+    rays = observation_size - len(STATE_ENTRIES)
     if rays < 1:
         raise ValueError(f"observation_size {observation_size} leaves no rays")
-    return np.array(list(STATE_SCALE) + [RAY_SCALE] * rays, dtype=np.float32)
+    return np.array([STATE_SCALE[entry] for entry in STATE_ENTRIES] + [RAY_SCALE] * rays, dtype=np.float32)
