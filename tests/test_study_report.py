@@ -35,6 +35,19 @@ def test_wilson_interval_matches_hand_computation() -> None:
             wilson_interval(*bad)
 
 
+def test_probability_of_improvement_counts_the_pairs_one_run_wins() -> None:
+    from qcsac.study.stats import improvement_probability
+
+    # Of the 16 pairs, x beats y in 0 + 1 + 2 + 3 = 6.
+    result = improvement_probability([0.1, 0.2, 0.3, 0.4], [0.15, 0.25, 0.35, 0.45])
+    assert result["probability"] == pytest.approx(6 / 16) and result["runs"] == [4, 4]
+    assert result["ci95"][0] <= 6 / 16 <= result["ci95"][1]
+    assert result == improvement_probability([0.1, 0.2, 0.3, 0.4], [0.15, 0.25, 0.35, 0.45]), "seeded"
+    assert improvement_probability([0.5, 0.5, 0.5, 0.5], [0.5, 0.5, 0.5, 0.5])["probability"] == 0.5, "ties"
+    with pytest.raises(ValueError, match="at least 4 runs"):
+        improvement_probability([0.1, 0.2, 0.3], [0.1, 0.2, 0.3, 0.4])
+
+
 def test_iqm_over_runs_trims_a_quarter_each_side() -> None:
     pytest.importorskip("rliable.library")
     # Four runs: the IQM drops the lowest and the highest and averages 0.1 and 0.2.
@@ -270,6 +283,9 @@ def test_the_report_is_table_one_and_fig_7_the_same_every_time(tmp_path: Path) -
     )
     assert "by at least one run of these: 49." in "".join(table)
     assert "no way through: 0 in 16 runs (no run beats the oracle)." in "".join(table)
+    # Every QC-SAC run beats every SAC run; the other pairs lack a fourth run.
+    assert "QC-SAC over SAC 1.00 [1.00, 1.00]." in "".join(table)
+    assert [(p["better"], p["than"]) for p in report["improvement"]] == [("QC-SAC", "SAC")]
 
 
 def test_the_report_refuses_runs_of_different_studies(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -9,8 +9,10 @@ no timestamps in the PNGs).
   seed, its mean, the IQM with rliable's stratified-bootstrap 95% interval over runs
   (four runs or more), success among the oracle's avoidable scenarios, each failure
   outcome split avoidable / not found (mean per run), episodes, env steps, hours; below
-  it, the test scenarios each configuration's seeds solve together, and the successes in
-  scenarios the oracle found no way through (a check of the oracle: none, if it is right).
+  it, rliable's probability of improvement for each of the paper's claimed orderings
+  (four runs or more each), the test scenarios each configuration's seeds solve
+  together, and the successes in scenarios the oracle found no way through (a check of
+  the oracle: none, if it is right).
 - ``fig7a.png`` (the four methods), ``fig7b.png`` (the baselines with QNfD and SDDU),
   ``fig7c.png`` (QC-SAC's ablations), each with four panels: training return against
   episode (a moving mean, then mean ± std over seeds, as the paper; seeds faint),
@@ -31,7 +33,7 @@ from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
 from qcsac.sim import OUTCOME_LABELS
 from qcsac.study.records import RunRecord
-from qcsac.study.stats import interval_estimates, iqm_interval
+from qcsac.study.stats import improvement_probability, interval_estimates, iqm_interval
 
 SMOOTHING = 50
 """Episodes in the moving mean of a run's training return before the mean over seeds."""
@@ -48,6 +50,18 @@ FIGURES: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 PAPER_SUCCESS = {"QC-SAC": 0.818, "BC-SAC": 0.346, "SAC": 0.190, "BC": 0.0}
 """The paper's Table I (500 test episodes, one run each as far as the paper says)."""
+COMPARISONS = (
+    ("QC-SAC", "BC-SAC"),
+    ("QC-SAC", "SAC"),
+    ("QC-SAC", "BC"),
+    ("QC-SAC", "QC-SAC w/o SDDU"),
+    ("QC-SAC", "QC-SAC w/o QNfD"),
+    ("QC-SAC", "QC-SAC w/o QNfD, SDDU"),
+    ("SAC + QNfD + SDDU", "SAC"),
+    ("BC-SAC + QNfD + SDDU", "BC-SAC"),
+    ("BC + SDDU", "BC"),
+)
+"""The paper's claims as pairs: the first is claimed better than the second (Table I, Fig. 7b, 7c)."""
 ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in names))
 FAILURES = tuple(label for label in OUTCOME_LABELS if label not in ("running", "success"))
 CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
@@ -203,9 +217,32 @@ def markdown(rows: list[Row]) -> str:
     return "\n".join(lines) + "\n" + footnotes(rows)
 
 
+def improvements(rows: list[Row]) -> list[dict[str, Any]]:
+    """rliable's probability of improvement for each of the paper's pairs whose two
+    configurations have every run scored, four or more each."""
+    rates = {r.name: [x for x in r.per_seed if x is not None] for r in rows if r.mean is not None}
+    return [
+        {"better": a, "than": b, **improvement_probability(rates[a], rates[b])}
+        for a, b in COMPARISONS
+        if len(rates.get(a, [])) >= 4 and len(rates.get(b, [])) >= 4
+    ]
+
+
 def footnotes(rows: list[Row]) -> str:
-    """What the runs solve together, and whether any beat the oracle's bound."""
+    """What the runs solve together, whether any beat the oracle's bound, and the
+    probability that one configuration's run beats another's."""
     lines = []
+    pairs = improvements(rows)
+    if pairs:
+        lines.append(
+            "\nProbability of improvement (rliable: that a run of the first scores above a run of the "
+            "second; 95% CI over runs): "
+            + "; ".join(
+                f"{p['better']} over {p['than']} {p['probability']:.2f} [{p['ci95'][0]:.2f}, {p['ci95'][1]:.2f}]"
+                for p in pairs
+            )
+            + "."
+        )
     solved = [r for r in rows if r.solved is not None]
     if solved:
         union = set().union(*(r.solved or [] for r in solved))
@@ -344,6 +381,7 @@ def write_report(runs: list[RunRecord], out: Path) -> list[Path]:
             written.append(path)
     summary = {
         "configurations": [row.__dict__ for row in rows],
+        "improvement": improvements(rows),
         "smoothing_episodes": SMOOTHING,
         "runs": {name: [r.name for r in group] for name, group in groups.items()},
     }

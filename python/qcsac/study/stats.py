@@ -33,10 +33,11 @@ def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float,
 
 
 def interval_estimates(
-    scores: dict[str, np.ndarray], func: Any, reps: int = 2000, seed: int = 0
+    scores: dict[str, np.ndarray] | dict[str, tuple[np.ndarray, np.ndarray]], func: Any, reps: int = 2000, seed: int = 0
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """rliable's point and stratified-bootstrap 95% interval estimates of ``func`` over runs
-    (``scores[name]``: (runs, tasks)), the same every time for the same ``seed``.
+    (``scores[name]``: (runs, tasks), or a pair of them for a two-sample ``func``), the same
+    every time for the same ``seed``.
 
     rliable's ``StratifiedBootstrap`` draws its resamples from numpy's global generator
     and ignores the ``random_state`` it is given (rliable 1.x, ``update_indices``), so the
@@ -70,4 +71,21 @@ def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[s
         "iqm": float(point["runs"][0]),
         "ci95": [float(ci["runs"][0, 0]), float(ci["runs"][1, 0])],
         "runs": len(scores),
+    }
+
+
+def improvement_probability(x: list[float], y: list[float], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """rliable's probability of improvement P(X > Y): the chance that a random run of X
+    scores above a random run of Y (ties count a half; the Mann-Whitney U over all
+    pairs), with its independent stratified-bootstrap 95% interval over both sets of
+    runs (Agarwal et al. 2021). Seeded, so a study reports the same interval every time."""
+    if min(len(x), len(y)) < 4:
+        raise ValueError(f"a probability of improvement needs at least 4 runs each, got {len(x)} and {len(y)}")
+    rl_metrics = require("rliable.metrics", "study", "the probability of improvement")
+    pair = {"pair": (np.asarray(x, dtype=np.float64).reshape(-1, 1), np.asarray(y, dtype=np.float64).reshape(-1, 1))}
+    point, ci = interval_estimates(pair, rl_metrics.probability_of_improvement, reps, seed)
+    return {
+        "probability": float(point["pair"]),
+        "ci95": [float(v) for v in np.ravel(ci["pair"])],
+        "runs": [len(x), len(y)],
     }
