@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import json
 import os
@@ -30,6 +29,7 @@ from typing import Any
 import pytest
 import torch
 
+from helpers import run_metrics
 from qcsac import demos
 from qcsac._cli import plain
 from qcsac.learn import checkpoint
@@ -50,11 +50,6 @@ def demo_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def rows(run: Path) -> list[dict[str, str]]:
-    with (run / "metrics.csv").open() as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-
 def train(demo_file: Path, out: Path, *flags: str) -> int:
     return train_main(["--demos", str(demo_file), "--out", str(out), *TINY, *flags])
 
@@ -72,7 +67,7 @@ def test_out_onto_an_existing_run_refuses_and_force_replaces_it(
     assert (out / "metrics.csv").read_text() == before
     (out / "tb" / "stale.marker").write_text("")
     assert train(demo_file, out, "--episodes", "3", "--force") == 0
-    assert len(rows(out)) == 3 and not (out / "tb" / "stale.marker").exists()
+    assert len(run_metrics(out)) == 3 and not (out / "tb" / "stale.marker").exists()
 
 
 def stop_after(monkeypatch: pytest.MonkeyPatch, iterations: int) -> None:
@@ -97,16 +92,16 @@ def test_resume_keeps_the_target_and_rejects_conflicting_flags(
     assert train(demo_file, out, "--episodes", "5") == 130
     assert "SIGINT: stopped at episode" in capsys.readouterr().err
     monkeypatch.undo()
-    stopped = rows(out)
+    stopped = run_metrics(out)
     assert 0 < len(stopped) < 5
     assert train_main(["--resume", str(out), "--seed", "9", "--hidden", "64", "--status-every", "3"]) == 2
     err = capsys.readouterr().err
     assert "seed (saved 2, given 9)" in err and "hidden (saved 16, given 64)" in err and "status-every" not in err
-    assert rows(out) == stopped
+    assert run_metrics(out) == stopped
     assert train_main(["--resume", str(out)]) == 0
-    assert len(rows(out)) == 5, "the saved target of 5 episodes holds"
+    assert len(run_metrics(out)) == 5, "the saved target of 5 episodes holds"
     assert train_main(["--resume", str(out), "--episodes", "6"]) == 0
-    assert len(rows(out)) == 6
+    assert len(run_metrics(out)) == 6
     config = json.loads((out / "config.json").read_text())
     assert config["settings"]["episodes"] == 6 and [r["episode"] for r in config["resumes"]] == [len(stopped), 5]
 
@@ -133,11 +128,11 @@ def test_corrupt_checkpoint_falls_back_stale_files_go_and_tensorboard_is_cut_bac
     assert train_main(["--resume", str(split), "--episodes", "4"]) == 0
     assert "previous checkpoint checkpoint.prev.pt (episode 2)" in capsys.readouterr().err
     assert not stale.exists()
-    assert rows(split) == rows(straight)
+    assert run_metrics(split) == run_metrics(straight)
     # Episode 3 was logged twice; the purge keeps only the resumed run's events.
     logged = scalars(split / "tb", "train/return")
     # TensorBoard's x-axis is env steps; the episode is a scalar of its own.
-    assert [step for step, _ in logged] == [int(r["env_steps"]) for r in rows(straight)]
+    assert [step for step, _ in logged] == [int(r["env_steps"]) for r in run_metrics(straight)]
     assert logged == scalars(straight / "tb", "train/return")
     assert [value for _, value in scalars(split / "tb", "train/episode")] == [1, 2, 3, 4]
 
@@ -154,14 +149,14 @@ def test_a_signal_writes_a_checkpoint_and_exits_130(sig: signal.Signals, demo_fi
            "--episodes", "100000", "--checkpoint-every", "1000"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while not ((out / "metrics.csv").exists() and len(rows(out)) >= 2) and time.monotonic() < deadline:
+    while not ((out / "metrics.csv").exists() and len(run_metrics(out)) >= 2) and time.monotonic() < deadline:
         time.sleep(0.2)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert f"{sig.name}: stopped at episode" in err and "Traceback" not in err
     saved = checkpoint.load(out / CHECKPOINT_NAME)
-    assert saved["counters"]["episodes"] == len(rows(out)) >= 2
+    assert saved["counters"]["episodes"] == len(run_metrics(out)) >= 2
 
 
 def test_config_json_records_provenance(demo_file: Path, tmp_path: Path) -> None:

@@ -5,7 +5,6 @@ keys."""
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import numpy as np
 import pytest
 import torch
 
+from helpers import run_metrics
 from qcsac import demos
 from qcsac.evaluate import main as evaluate_main
 from qcsac.learn import checkpoint
@@ -36,11 +36,6 @@ def demo_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def rows(run: Path) -> list[dict[str, str]]:
-    with (run / "metrics.csv").open() as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-
 @pytest.mark.parametrize(
     ("method", "flags"),
     [
@@ -62,7 +57,7 @@ def test_every_method_and_ablation_runs(method: str, flags: list[str], demo_file
     demo_flags = [] if method == "sac" and not flags else ["--demos", str(demo_file)]
     args = ["--method", method, *flags, "--episodes", "3", "--seed", "1", *demo_flags, "--out", str(out)]
     assert train_main([*args, *TINY, "--json", str(summary)]) == 0
-    logged = rows(out)
+    logged = run_metrics(out)
     assert len(logged) == 3
     ended = {o.label for o in Outcome if o is not Outcome.RUNNING}
     assert all(r["outcome"] in ended for r in logged)
@@ -96,7 +91,7 @@ def test_resumed_run_equals_an_uninterrupted_one(demo_file: Path, tmp_path: Path
     assert train_main([*common, "--episodes", "6", "--out", str(straight)]) == 0
     assert train_main([*common, "--episodes", "3", "--out", str(split)]) == 0
     assert train_main(["--resume", str(split), "--episodes", "6"]) == 0
-    assert rows(straight) == rows(split)
+    assert run_metrics(straight) == run_metrics(split)
     a = checkpoint.load(straight / "checkpoint.pt")["learner"]["actor"]
     b = checkpoint.load(split / "checkpoint.pt")["learner"]["actor"]
     assert all(torch.equal(a[k], b[k]) for k in a)
