@@ -4,7 +4,7 @@ A bf16 update runs its network passes on bf16 copies of the weights; the weights
 gradients, the Adam moments, the temperature and the losses stay fp32, the copies follow
 the weights after every step, and the update's losses agree with the fp32 update's to
 bf16's precision. A bf16 run is recorded as such in config.json and resumes bit for bit;
-fp32 (the default) has no copies at all, and asking for bf16 on a missing GPU is one line.
+fp32 (the default) has no copies at all. (Where bf16 is allowed: tests/test_precision_per_cpu_kind.py.)
 """
 
 from __future__ import annotations
@@ -141,14 +141,3 @@ def test_a_bf16_run_is_recorded_and_resumes_exactly(demo_file: Path, tmp_path: P
     settings = dataclasses.replace(TrainSettings(**TINY, episodes=4, demos=str(demo_file)), precision="fp32")
     with pytest.raises(ValueError, match="precision"):
         Trainer(settings, split, resume=checkpoint.load_latest(split / CHECKPOINT))
-
-
-@pytest.mark.skipif(torch.cuda.is_available(), reason="needs a machine without a CUDA GPU")
-def test_bf16_on_a_missing_gpu_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from qcsac import train
-
-    code = train.main(["--precision", "bf16", "--device", "cuda", "--out", str(tmp_path / "run")])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert err.count("\n") == 1 and "cuda" in err, err
-    assert not (tmp_path / "run").exists()

@@ -153,9 +153,8 @@ def test_study_scores_real_runs_and_writes_the_figure(tmp_path: Path) -> None:
             "--buffer-size", "2000", "--eval-every", "1", "--eval-episodes", "4", "--episodes", "2"]  # fmt: skip
     for seed in (0, 1):
         assert train_main(["--method", "sac", "--seed", str(seed), *tiny, "--out", str(tmp_path / f"s{seed}")]) == 0
-    assert (
-        train_main(["--method", "sac", "--seed", "0", "--precision", "bf16", *tiny, "--out", str(tmp_path / "b0")]) == 0
-    )
+    bf16 = ["--method", "sac", "--seed", "0", "--precision", "bf16", "--force-precision"]  # allowed on any CPU
+    assert train_main([*bf16, *tiny, "--out", str(tmp_path / "b0")]) == 0
     figure, report = tmp_path / "fig.png", tmp_path / "study.json"
     argv = [str(tmp_path), "--evaluate", "6", "--threads", "1", "--plot", str(figure), "--json", str(report)]
     assert study_main(argv) == 0

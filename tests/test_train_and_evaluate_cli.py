@@ -191,9 +191,11 @@ def test_bf16_without_matrix_units_is_refused_unless_forced(
 ) -> None:
     from qcsac.learn import hardware
 
+    # An AVX2-only CPU, whatever CPU runs the suite (tests/test_precision_per_cpu_kind.py has the others).
+    avx2 = {"cpu": "AMD EPYC", "torch_cpu_capability": "AVX2", "amx_bf16": False, "avx512_bf16": False}
     slow = {"fp32_gflops": 77.0, "bf16_gflops": 1.5, "bf16_speedup": 1.5 / 77.0}
-    monkeypatch.setattr(hardware, "has_bf16_units", lambda cap=None: False)
-    monkeypatch.setattr(hardware, "measure_bf16", lambda seconds=0.3: dict(slow))
+    monkeypatch.setattr(hardware, "capability", lambda: dict(avx2))
+    monkeypatch.setattr(hardware, "measure_bf16", lambda seconds=0.3, device="cpu": dict(slow))
     base = ["--episodes", "1", "--demos", str(demo_file), *TINY]
     assert train_main([*base, "--precision", "bf16", "--out", str(tmp_path / "a")]) == 2
     err = capsys.readouterr().err

@@ -114,24 +114,29 @@ def check_out(out: Path) -> None:
 
 
 def resolve_precision(given: dict[str, Any], force: bool) -> dict[str, Any] | None:
-    """Applies the precision guard; returns the measured check (recorded in config.json) or None.
+    """Applies the device and precision guards; returns the measured check (recorded in
+    config.json) or None.
 
-    ``auto`` becomes bf16 only where a short matmul check says it is faster; bf16 on a CPU
+    The device comes first: a missing GPU is the mistake whatever the CPU. ``auto`` becomes
+    bf16 only where a short matmul check on the device says it is faster; bf16 on a device
     without bf16 matrix units is refused unless ``force``, naming the measured slowdown."""
+    from qcsac.learn import hardware
+
+    device = given.get("device", "cpu")
+    hardware.check_device(device)  # a ValueError: one line, exit 2
     precision = given.get("precision")
     if precision not in ("auto", "bf16"):
         return None
-    from qcsac.learn import hardware
-
-    cap = hardware.capability()
-    check = hardware.measure_bf16() | {"units": hardware.has_bf16_units(cap)}
+    check = hardware.bf16_check(device)
     if precision == "auto":
         given["precision"] = "bf16" if check["bf16_speedup"] >= hardware.AUTO_MIN_SPEEDUP else "fp32"
         check["chose"] = given["precision"]
     elif not check["units"] and not force:
+        units = "bf16 support" if device.startswith("cuda") else "bf16 matrix units (AMX or AVX512-BF16)"
+        kind = "GPU" if device.startswith("cuda") else "CPU"
         raise UsageError(
-            f"--precision bf16: this CPU ({cap['cpu']}) has no bf16 matrix units (AMX or AVX512-BF16); a bf16 "
-            f"matmul measured {1 / check['bf16_speedup']:.1f}x slower than fp32 here; use --precision fp32, "
+            f"--precision bf16: this {kind} ({check['device']}) has no {units}; a bf16 matmul measured "
+            f"{1 / check['bf16_speedup']:.1f}x slower than fp32 here; use --precision fp32, "
             "or --force-precision to train in bf16 anyway"
         )
     return check

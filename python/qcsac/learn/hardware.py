@@ -1,10 +1,11 @@
-"""What this CPU does with bf16: whether it has bf16 matrix units, and a short measured check.
+"""The training device: whether it is there, and what it does with bf16 (its matrix units and
+a short measured check).
 
 bf16 network passes pay only on CPUs with bf16 matrix units (Intel AMX, or AVX512-BF16):
 there a bf16 matmul runs several times faster than fp32, elsewhere torch emulates it and
 it runs about 20× slower (measured on an AVX2-only AMD EPYC: 1.5 against 77 GFLOP/s).
-``train`` refuses bf16 on a CPU without them unless forced, and ``--precision auto``
-measures before it chooses.
+``train`` refuses bf16 on a device without them unless forced, and ``--precision auto``
+measures before it chooses. A missing GPU is checked first: it is wrong whatever the CPU.
 """
 
 from __future__ import annotations
@@ -63,21 +64,43 @@ def has_bf16_units(cap: dict[str, Any] | None = None) -> bool:
     return bool(cap["amx_bf16"] or cap["avx512_bf16"])
 
 
-def _gflops(dtype: torch.dtype, seconds: float) -> float:
+def check_device(device: str) -> None:
+    """A clear error for a device this machine lacks."""
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"--device {device}: torch sees no CUDA GPU on this machine")
+
+
+def _gflops(dtype: torch.dtype, seconds: float, device: str) -> float:
     m, k, n = MATMUL
     gen = torch.Generator().manual_seed(0)
-    a = torch.randn(m, k, generator=gen).to(dtype)
-    b = torch.randn(k, n, generator=gen).to(dtype)
+    a = torch.randn(m, k, generator=gen).to(device, dtype)
+    b = torch.randn(k, n, generator=gen).to(device, dtype)
+    cuda = device.startswith("cuda")
     torch.mm(a, b)  # warm-up
+    if cuda:
+        torch.cuda.synchronize()
     count, start = 0, time.perf_counter()
     while (elapsed := time.perf_counter() - start) < seconds:
         torch.mm(a, b)
         count += 1
+        if cuda:  # the GPU queues work: time what it finished
+            torch.cuda.synchronize()
     return 2 * m * k * n * count / elapsed / 1e9
 
 
-def measure_bf16(seconds: float = 0.3) -> dict[str, float]:
-    """fp32 and bf16 matmul throughput on this CPU at the current torch threads, and their ratio."""
-    fp32 = _gflops(torch.float32, seconds)
-    bf16 = _gflops(torch.bfloat16, seconds)
+def measure_bf16(seconds: float = 0.3, device: str = "cpu") -> dict[str, float]:
+    """fp32 and bf16 matmul throughput on ``device`` (at the current torch threads), and their ratio."""
+    fp32 = _gflops(torch.float32, seconds, device)
+    bf16 = _gflops(torch.bfloat16, seconds, device)
     return {"fp32_gflops": round(fp32, 2), "bf16_gflops": round(bf16, 2), "bf16_speedup": round(bf16 / fp32, 3)}
+
+
+def bf16_check(device: str = "cpu") -> dict[str, Any]:
+    """What ``--precision`` decides on: the device's name, whether it has bf16 matrix units,
+    and the measured matmul rates. The device must be there (:func:`check_device`)."""
+    if device.startswith("cuda"):
+        name, units = torch.cuda.get_device_name(device), torch.cuda.is_bf16_supported()
+    else:
+        cap = capability()
+        name, units = cap["cpu"], has_bf16_units(cap)
+    return {"device": name, "units": units} | measure_bf16(device=device)

@@ -30,6 +30,7 @@ import torch
 from qcsac._io import warn
 from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
+from qcsac.learn.hardware import check_device
 from qcsac.learn.learner import Learner
 from qcsac.learn.progress import Progress, crossed
 from qcsac.learn.provenance import resume_provenance, run_provenance
@@ -81,12 +82,6 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
     demo_set.load_originals(rows, len(data.episode_lengths))
     demo_set.mean_return = initial_mean_return(np.asarray(data.episode_returns))
     return demo_set, path
-
-
-def check_device(device: str) -> None:
-    """A clear error for a device this machine lacks."""
-    if device.startswith("cuda") and not torch.cuda.is_available():
-        raise ValueError(f"--device {device}: torch sees no CUDA GPU on this machine")
 
 
 class Trainer:
