@@ -44,8 +44,8 @@ def test_probability_of_improvement_counts_the_pairs_one_run_wins() -> None:
     assert result["ci95"][0] <= 6 / 16 <= result["ci95"][1]
     assert result == improvement_probability([0.1, 0.2, 0.3, 0.4], [0.15, 0.25, 0.35, 0.45]), "seeded"
     assert improvement_probability([0.5, 0.5, 0.5, 0.5], [0.5, 0.5, 0.5, 0.5])["probability"] == 0.5, "ties"
-    with pytest.raises(ValueError, match="at least 4 runs"):
-        improvement_probability([0.1, 0.2, 0.3], [0.1, 0.2, 0.3, 0.4])
+    with pytest.raises(ValueError, match="at least 3 runs"):
+        improvement_probability([0.1, 0.2], [0.1, 0.2, 0.3, 0.4])
 
 
 def test_iqm_over_runs_trims_a_quarter_each_side() -> None:
@@ -58,8 +58,8 @@ def test_iqm_over_runs_trims_a_quarter_each_side() -> None:
     assert iqm_interval([0.0, 0.1, 0.2, 1.0]) == est, "seeded: the same interval every time"
     same = iqm_interval([0.3, 0.3, 0.3, 0.3])
     assert same["iqm"] == pytest.approx(0.3) and same["ci95"] == [pytest.approx(0.3)] * 2
-    with pytest.raises(ValueError, match="at least 4 runs"):
-        iqm_interval([0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match="at least 3 runs"):
+        iqm_interval([0.1, 0.2])
 
 
 def fake_run(
@@ -112,11 +112,18 @@ def test_groups_are_ordered_by_value(tmp_path: Path) -> None:
         fake_run(tmp_path, f"w{width}", 0, "fp32", 5, hidden=width)
     assert list(group_runs(load_runs(tmp_path, 0, 50))) == ["hidden=64", "hidden=128", "hidden=256"]
     (three,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
-    assert three.iqm is None, "three runs are too few for an interval over runs"
+    assert three.iqm is None or three.iqm["runs"] == 3
+    (run,) = (p for p in tmp_path.iterdir() if p.name == "w64")
+    import shutil
+
+    shutil.rmtree(run)
+    (two,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
+    assert two.iqm is None, "two runs are too few for an interval over runs"
     pytest.importorskip("rliable.library")
-    fake_run(tmp_path, "w32", 1, "fp32", 10, hidden=32)
+    for width, seed in ((64, 2), (32, 1)):
+        fake_run(tmp_path, f"w{width}", seed, "fp32", 10, hidden=width)
     (four,) = summarize_groups(group_runs(load_runs(tmp_path, 0, 50), ["precision"]))
-    assert four.iqm is not None and four.iqm["iqm"] == pytest.approx(0.1) and four.iqm["runs"] == 4
+    assert four.iqm is not None and four.iqm["iqm"] == pytest.approx(0.15) and four.iqm["runs"] == 4
 
 
 def test_a_score_counts_only_for_the_weights_and_episodes_it_scored(tmp_path: Path) -> None:
@@ -267,7 +274,7 @@ def test_the_report_is_table_one_and_fig_7_the_same_every_time(tmp_path: Path) -
     qcsac = next(line for line in table if line.startswith("| QC-SAC |"))
     assert "| 81.8% |" in qcsac and "| 20.0% 40.0% 60.0% 80.0% 90.0% |" in qcsac and "| 58.0% |" in qcsac
     assert "1.0 / 2.0" in qcsac and "[" in qcsac, "IQM with its interval over five runs"
-    assert next(line for line in table if line.startswith("| QC-SAC w/o SDDU |")).count("[") == 0, "three runs"
+    assert next(line for line in table if line.startswith("| QC-SAC w/o SDDU |")).count("[") == 1, "three runs"
     assert any(line.startswith("| BC + SDDU |") for line in table)
     report = json.loads((first / "report.json").read_text())
     rows = {c["name"]: c for c in report["configurations"]}
@@ -282,9 +289,18 @@ def test_the_report_is_table_one_and_fig_7_the_same_every_time(tmp_path: Path) -
     )
     assert "by at least one run of these: 49." in "".join(table)
     assert "no way through: 0 in 16 runs (no run beats the oracle)." in "".join(table)
-    # Every QC-SAC run beats every SAC run; the other pairs lack a fourth run.
-    assert "QC-SAC over SAC 1.00 [1.00, 1.00]." in "".join(table)
-    assert [(p["better"], p["than"]) for p in report["improvement"]] == [("QC-SAC", "SAC")]
+    # Every QC-SAC run beats every SAC run and every run without SDDU; BC + SDDU has no BC to face.
+    assert "QC-SAC over SAC 1.00 [1.00, 1.00]; QC-SAC over QC-SAC w/o SDDU 1.00 [1.00, 1.00]." in "".join(table)
+    assert [(p["better"], p["than"]) for p in report["improvement"]] == [
+        ("QC-SAC", "SAC"),
+        ("QC-SAC", "QC-SAC w/o SDDU"),
+    ]
+    # Paired over the 50 scenarios: QC-SAC's mean 58% against SAC's 11.6%, the same pairs.
+    paired = {(p["better"], p["than"]): p for p in report["paired_over_scenarios"]}
+    assert list(paired) == [("QC-SAC", "SAC"), ("QC-SAC", "QC-SAC w/o SDDU")]
+    assert paired["QC-SAC", "SAC"]["difference"] == pytest.approx(0.58 - 0.116)
+    assert "QC-SAC − SAC +46.4 [" in "".join(table)
+    assert report["late_slope"] == [], "runs of 100 episodes never reach episode 2,000"
 
 
 def test_the_report_refuses_runs_of_different_studies(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

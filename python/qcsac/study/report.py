@@ -7,12 +7,16 @@ no timestamps in the PNGs).
 
 - ``table1.md``: per configuration, the paper's figure beside ours: test success per
   seed, its mean, the IQM with rliable's stratified-bootstrap 95% interval over runs
-  (four runs or more), success among the oracle's avoidable scenarios, each failure
+  (three runs or more), success among the oracle's avoidable scenarios, each failure
   outcome split avoidable / not found (mean per run), episodes, env steps, hours; below
   it, rliable's probability of improvement for each of the paper's claimed orderings
-  (four runs or more each), the test scenarios each configuration's seeds solve
-  together, and the successes in scenarios the oracle found no way through (a check of
-  the oracle: none, if it is right).
+  (three runs or more each); the paired test over the shared test scenarios for each of
+  those orderings (`stats.paired_over_scenarios`: it has the power of 500 pairs that
+  3–5 runs a side lack, and leaves out the seed-to-seed variance that the intervals
+  over runs carry); the held-out success slope over episodes 2,000–3,000 per
+  configuration (the paper's "declines after about 2,000 episodes"); the test scenarios
+  each configuration's seeds solve together, and the successes in scenarios the oracle
+  found no way through (a check of the oracle: none, if it is right).
 - ``fig7a.png`` (the four methods), ``fig7b.png`` (the baselines with QNfD and SDDU),
   ``fig7c.png`` (QC-SAC's ablations), each with four panels: training return against
   episode (a moving mean, then mean ± std over seeds, as the paper; seeds faint),
@@ -33,7 +37,15 @@ from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
 from qcsac.sim import OUTCOME_LABELS
 from qcsac.study.records import RunRecord
-from qcsac.study.stats import improvement_probability, interval_estimates, iqm_interval
+from qcsac.study.stats import (
+    MIN_RUNS,
+    improvement_probability,
+    interval_estimates,
+    iqm_interval,
+    mean_interval,
+    paired_over_scenarios,
+    slope,
+)
 
 SMOOTHING = 50
 """Episodes in the moving mean of a run's training return before the mean over seeds."""
@@ -63,6 +75,9 @@ COMPARISONS = (
 )
 """The paper's claims as pairs: the first is claimed better than the second (Table I, Fig. 7b, 7c)."""
 ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in names))
+LATE = (2000, 3000)
+"""The episodes over which the held-out success slope is taken: the paper says QC-SAC
+without SDDU declines after about 2,000 episodes."""
 FAILURES = tuple(label for label in OUTCOME_LABELS if label not in ("running", "success"))
 CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
 NOT_COMPARED = frozenset({"episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every"})
@@ -145,7 +160,7 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
                 seeds=[r.seed for r in runs],
                 per_seed=[float(r.test["success_rate"]) if r.test else None for r in runs],
                 mean=float(np.mean(rates)) if complete else None,
-                iqm=iqm_interval(rates) if complete and len(rates) >= 4 else None,
+                iqm=iqm_interval(rates) if complete and len(rates) >= MIN_RUNS else None,
                 among_avoidable=float(np.mean([t["oracle"]["success_among_avoidable"] for t in scored]))
                 if split
                 else None,
@@ -181,8 +196,10 @@ def _pct(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:.1f}%"
 
 
-def markdown(rows: list[Row]) -> str:
-    """Table I as Markdown."""
+def markdown(
+    rows: list[Row], paired: list[dict[str, Any]] | None = None, slopes: list[dict[str, Any]] | None = None
+) -> str:
+    """Table I as Markdown, with its footnotes."""
     head = [
         "configuration",
         "paper",
@@ -214,23 +231,71 @@ def markdown(rows: list[Row]) -> str:
             f"{r.hours:.2f}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n" + footnotes(rows)
+    return "\n".join(lines) + "\n" + footnotes(rows, paired, slopes)
 
 
 def improvements(rows: list[Row]) -> list[dict[str, Any]]:
     """rliable's probability of improvement for each of the paper's pairs whose two
-    configurations have every run scored, four or more each."""
+    configurations have every run scored, three or more each."""
     rates = {r.name: [x for x in r.per_seed if x is not None] for r in rows if r.mean is not None}
     return [
         {"better": a, "than": b, **improvement_probability(rates[a], rates[b])}
         for a, b in COMPARISONS
-        if len(rates.get(a, [])) >= 4 and len(rates.get(b, [])) >= 4
+        if len(rates.get(a, [])) >= MIN_RUNS and len(rates.get(b, [])) >= MIN_RUNS
     ]
 
 
-def footnotes(rows: list[Row]) -> str:
-    """What the runs solve together, whether any beat the oracle's bound, and the
-    probability that one configuration's run beats another's."""
+def _success_matrix(runs: list[RunRecord]) -> np.ndarray | None:
+    """(runs, scenarios): 1 where the run succeeds in the test scenario; None unless every run is scored."""
+    tests = [r.test for r in runs]
+    if not tests or any(t is None or "episode_outcomes" not in t for t in tests):
+        return None
+    return np.array([[o == "success" for o in t["episode_outcomes"]] for t in tests if t is not None], dtype=float)
+
+
+def paired_tests(groups: dict[str, list[RunRecord]]) -> list[dict[str, Any]]:
+    """The per-scenario paired test of each of the paper's pairs whose runs are all scored."""
+    matrices = {name: _success_matrix(runs) for name, runs in groups.items()}
+    pairs = []
+    for a, b in COMPARISONS:
+        x, y = matrices.get(a), matrices.get(b)
+        if x is not None and y is not None and x.shape[1] == y.shape[1]:
+            pairs.append({"better": a, "than": b, **paired_over_scenarios(x, y)})
+    return pairs
+
+
+def late_slopes(groups: dict[str, list[RunRecord]]) -> list[dict[str, Any]]:
+    """Per configuration, each run's least-squares slope of held-out success over episodes
+    LATE (points per 1,000 episodes), and their mean with a t interval over runs (two or
+    more runs that trained through LATE)."""
+    start, end = LATE
+    result = []
+    for name, runs in groups.items():
+        per_run = {}
+        for r in runs:
+            late = [p for p in r.curve if start <= p.episode <= end]
+            if r.episodes >= end and len(late) >= 3:
+                episodes = np.array([p.episode for p in late])
+                success = 100 * np.array([p.success_rate for p in late])
+                per_run[r.name] = 1000 * slope(episodes, success)
+        if len(per_run) >= 2:
+            result.append(
+                {
+                    "configuration": name,
+                    "episodes": list(LATE),
+                    "per_run": per_run,
+                    **mean_interval(list(per_run.values())),
+                }
+            )
+    return result
+
+
+def footnotes(
+    rows: list[Row], paired: list[dict[str, Any]] | None = None, slopes: list[dict[str, Any]] | None = None
+) -> str:
+    """What the runs solve together, whether any beat the oracle's bound, the probability
+    that one configuration's run beats another's, the paired test over scenarios, and the
+    late slope of the held-out success."""
     lines = []
     pairs = improvements(rows)
     if pairs:
@@ -240,6 +305,29 @@ def footnotes(rows: list[Row]) -> str:
             + "; ".join(
                 f"{p['better']} over {p['than']} {p['probability']:.2f} [{p['ci95'][0]:.2f}, {p['ci95'][1]:.2f}]"
                 for p in pairs
+            )
+            + "."
+        )
+    if paired:
+        lines.append(
+            "\nPaired over the test scenarios (first − second in test success, points, with a paired bootstrap "
+            "95% CI over scenarios; scenarios where the first's runs do better / worse; exact sign test): "
+            + "; ".join(
+                f"{p['better']} − {p['than']} {100 * p['difference']:+.1f} [{100 * p['ci95'][0]:+.1f}, "
+                f"{100 * p['ci95'][1]:+.1f}], {p['wins']} / {p['losses']}, p = {p['sign_test_p']:.2g} "
+                f"({p['runs'][0]} against {p['runs'][1]} runs)"
+                for p in paired
+            )
+            + "."
+        )
+    if slopes:
+        start, end = LATE
+        lines.append(
+            f"\nHeld-out success slope over episodes {start:,}–{end:,} (points per 1,000 episodes; mean "
+            "[t 95% CI over runs]): "
+            + "; ".join(
+                f"{s['configuration']} {s['mean']:+.1f} [{s['ci95'][0]:+.1f}, {s['ci95'][1]:+.1f}] ({s['runs']} runs)"
+                for s in slopes
             )
             + "."
         )
@@ -374,7 +462,8 @@ def write_report(runs: list[RunRecord], out: Path) -> list[Path]:
     """Writes table1.md, the figures that have runs, and report.json into ``out``."""
     groups = by_configuration(runs)
     rows = table_rows(groups)
-    written = [write_atomic(out / "table1.md", markdown(rows))]
+    paired, slopes = paired_tests(groups), late_slopes(groups)
+    written = [write_atomic(out / "table1.md", markdown(rows, paired, slopes))]
     for key in FIGURES:
         path = out / f"fig{key}.png"
         if figure(key, groups, path):
@@ -382,6 +471,8 @@ def write_report(runs: list[RunRecord], out: Path) -> list[Path]:
     summary = {
         "configurations": [row.__dict__ for row in rows],
         "improvement": improvements(rows),
+        "paired_over_scenarios": paired,
+        "late_slope": slopes,
         "smoothing_episodes": SMOOTHING,
         "runs": {name: [r.name for r in group] for name, group in groups.items()},
     }

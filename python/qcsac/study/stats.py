@@ -12,6 +12,9 @@ from qcsac.extras import require
 
 # Two-sided 95%: the standard normal's 97.5% quantile.
 Z95 = 1.959963984540054
+MIN_RUNS = 3
+"""Runs a side for an interval over runs or a probability of improvement: the paper's
+ablations have three seeds. Three runs give wide intervals; they are reported as such."""
 
 
 def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
@@ -62,8 +65,8 @@ def iqm_interval(scores: list[float], reps: int = 2000, seed: int = 0) -> dict[s
     interval over runs (Agarwal et al. 2021, "Deep RL at the edge of the statistical
     precipice"): the estimate that carries the seed-to-seed variance a pooled count
     leaves out. Seeded, so a study reports the same interval every time."""
-    if len(scores) < 4:
-        raise ValueError(f"an interval over runs needs at least 4 runs, got {len(scores)}")
+    if len(scores) < MIN_RUNS:
+        raise ValueError(f"an interval over runs needs at least {MIN_RUNS} runs, got {len(scores)}")
     rl_metrics = require("rliable.metrics", "study", "the interval over runs")
     table = {"runs": np.asarray(scores, dtype=np.float64).reshape(-1, 1)}
     point, ci = interval_estimates(table, lambda x: np.array([rl_metrics.aggregate_iqm(x)]), reps, seed)
@@ -79,8 +82,8 @@ def improvement_probability(x: list[float], y: list[float], reps: int = 2000, se
     scores above a random run of Y (ties count a half; the Mann-Whitney U over all
     pairs), with its independent stratified-bootstrap 95% interval over both sets of
     runs (Agarwal et al. 2021). Seeded, so a study reports the same interval every time."""
-    if min(len(x), len(y)) < 4:
-        raise ValueError(f"a probability of improvement needs at least 4 runs each, got {len(x)} and {len(y)}")
+    if min(len(x), len(y)) < MIN_RUNS:
+        raise ValueError(f"a probability of improvement needs at least {MIN_RUNS} runs each, got {len(x)} and {len(y)}")
     rl_metrics = require("rliable.metrics", "study", "the probability of improvement")
     pair = {"pair": (np.asarray(x, dtype=np.float64).reshape(-1, 1), np.asarray(y, dtype=np.float64).reshape(-1, 1))}
     point, ci = interval_estimates(pair, rl_metrics.probability_of_improvement, reps, seed)
@@ -89,3 +92,64 @@ def improvement_probability(x: list[float], y: list[float], reps: int = 2000, se
         "ci95": [float(v) for v in np.ravel(ci["pair"])],
         "runs": [len(x), len(y)],
     }
+
+
+def sign_test(wins: int, losses: int) -> float:
+    """Two-sided exact sign test: the chance, were either side equally likely to win each
+    untied pair, of a split at least this uneven (ties dropped). With one run a side and
+    the pairs being scenarios, this is McNemar's exact test."""
+    n = wins + losses
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, k) for k in range(min(wins, losses) + 1)) / float(2**n)
+    return min(1.0, 2 * tail)
+
+
+def paired_over_scenarios(a: np.ndarray, b: np.ndarray, reps: int = 10_000, seed: int = 0) -> dict[str, Any]:
+    """Configuration A against B on the same test scenarios. ``a[i, s]`` is 1 where A's run i
+    succeeds in scenario s (``b`` likewise; the run counts may differ).
+
+    Per scenario, d_s = A's success fraction over its runs − B's; their mean is the
+    difference of the mean success rates. Reported: that difference with a paired
+    bootstrap 95% interval over scenarios (seeded), the scenarios A does better in (wins)
+    and worse in (losses), and the exact sign test over them. The scenario is the unit, so this asks whether
+    these runs differ on this test set, with the power of 500 pairs; it does not carry the
+    seed-to-seed variance, which the intervals over runs do."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1] or a.shape[1] == 0:
+        raise ValueError(
+            f"paired scores need (runs, scenarios) arrays over the same scenarios, got {a.shape}, {b.shape}"
+        )
+    d = a.mean(axis=0) - b.mean(axis=0)
+    rng = np.random.default_rng(seed)
+    boot = d[rng.integers(0, len(d), size=(reps, len(d)))].mean(axis=1)
+    wins, losses = int((d > 0).sum()), int((d < 0).sum())
+    return {
+        "difference": float(d.mean()),
+        "ci95": [float(np.quantile(boot, 0.025)), float(np.quantile(boot, 0.975))],
+        "wins": wins,
+        "losses": losses,
+        "ties": len(d) - wins - losses,
+        "sign_test_p": sign_test(wins, losses),
+        "runs": [len(a), len(b)],
+        "scenarios": len(d),
+    }
+
+
+def slope(x: np.ndarray, y: np.ndarray) -> float:
+    """The least-squares slope of y on x."""
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if len(x) < 2 or np.ptp(x) == 0:
+        raise ValueError(f"a slope needs two or more distinct x, got {len(x)}")
+    xc = x - x.mean()
+    return float((xc * (y - y.mean())).sum() / (xc * xc).sum())
+
+
+def mean_interval(values: list[float]) -> dict[str, Any]:
+    """The mean of per-run values with Student's t 95% interval over runs (two or more)."""
+    if len(values) < 2:
+        raise ValueError(f"an interval over runs needs at least 2 runs, got {len(values)}")
+    t = require("scipy.stats", "study", "Student's t interval").t
+    v = np.asarray(values, dtype=np.float64)
+    half = float(t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    return {"mean": float(v.mean()), "ci95": [float(v.mean() - half), float(v.mean() + half)], "runs": len(v)}

@@ -10,11 +10,11 @@ from typing import Any
 from qcsac.extras import available
 from qcsac.learn.settings import RESUMABLE
 from qcsac.study.records import RunRecord
-from qcsac.study.stats import iqm_interval, wilson_interval
+from qcsac.study.stats import MIN_RUNS, iqm_interval, wilson_interval
 
-# Below four runs the interquartile mean trims nothing and a bootstrap over runs
-# cannot reach past their range: too few for an interval over runs.
-IQM_MIN_RUNS = 4
+# From MIN_RUNS (three, the paper's ablations' seeds) an interval over runs is given. With
+# three the interquartile mean trims nothing (it is their mean) and a bootstrap over runs
+# cannot reach past their range: read such an interval as wide and its edges as soft.
 
 # Settings that never make runs different experiments: the seed (what a group
 # pools over), what a resume may change, and what the learner derives from others.
@@ -68,7 +68,7 @@ class GroupSummary:
     """One group's numbers. Success counts pool the group's test episodes; the
     interval is Wilson's 95% on the pooled count (it treats the seeds' episodes as
     one sample, so it leaves out seed-to-seed variance: read it beside ``per_run``).
-    With four or more scored runs and rliable installed, ``iqm`` is the interquartile
+    With three or more scored runs and rliable installed, ``iqm`` is the interquartile
     mean of the runs' success with a bootstrap interval over runs, which holds it."""
 
     label: str
@@ -115,7 +115,7 @@ def summarize_group(label: str, runs: list[RunRecord]) -> GroupSummary:
             s.among_avoidable = _pooled(
                 sum(t["oracle"]["success_on_avoidable"] for t in done), sum(t["oracle"]["avoidable"] for t in done)
             )
-        if n >= IQM_MIN_RUNS and available("rliable.library"):
+        if n >= MIN_RUNS and available("rliable.library"):
             s.iqm = iqm_interval([t["success_rate"] for t in done])
         hours = [r.wall_s / 3600 for r in runs]
         if all(h > 0 for h in hours):

@@ -1,0 +1,99 @@
+"""The study's two tests beyond intervals over runs, each against a hand computation.
+
+- The paired test over the shared test scenarios: the mean of the per-scenario success
+  differences is the difference of the mean success rates, the bootstrap is seeded, and
+  the sign test is the exact binomial (McNemar's exact test with one run a side).
+- The late slope of the held-out success: least squares over episodes 2,000–3,000 per
+  run, Student's t interval over runs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qcsac.study.records import CurvePoint, RunRecord
+from qcsac.study.report import late_slopes, paired_tests
+from qcsac.study.stats import mean_interval, paired_over_scenarios, sign_test, slope
+
+
+def test_the_sign_test_is_the_exact_binomial() -> None:
+    # 9 wins, 1 loss: P(X <= 1 | n = 10, 1/2) = 11 / 1024, doubled.
+    assert sign_test(9, 1) == pytest.approx(22 / 1024, abs=1e-15)
+    assert sign_test(1, 9) == sign_test(9, 1)
+    assert sign_test(5, 5) == 1.0 and sign_test(0, 0) == 1.0
+    assert sign_test(20, 0) == pytest.approx(2 / 2**20)
+
+
+def test_the_paired_difference_is_the_difference_of_success_rates() -> None:
+    # A: two runs; B: one. Per scenario A's fractions 1, 1/2, 0, 1/2 against B's 0, 1, 0, 0.
+    a = np.array([[1, 1, 0, 0], [1, 0, 0, 1]])
+    b = np.array([[0, 1, 0, 0]])
+    result = paired_over_scenarios(a, b, reps=2000)
+    assert result["difference"] == pytest.approx(0.5 - 0.25)
+    assert (result["wins"], result["losses"], result["ties"]) == (2, 1, 1)
+    assert result["sign_test_p"] == pytest.approx(sign_test(2, 1)) == 1.0
+    assert result["ci95"][0] <= 0.25 <= result["ci95"][1] and result["runs"] == [2, 1]
+    assert paired_over_scenarios(a, b, reps=2000) == result, "seeded: the same interval every time"
+    # On 500 random scenarios, of 5 runs against 3, the identity holds exactly.
+    rng = np.random.default_rng(0)
+    x, y = rng.random((5, 500)) < 0.55, rng.random((3, 500)) < 0.45
+    big = paired_over_scenarios(x, y)
+    assert big["difference"] == pytest.approx(x.mean() - y.mean(), abs=1e-12)
+    assert big["ci95"][0] > 0, "a 10-point gap on 500 shared scenarios is seen"
+    with pytest.raises(ValueError, match="same scenarios"):
+        paired_over_scenarios(x, y[:, :400])
+
+
+def test_one_run_a_side_is_mcnemars_exact_test() -> None:
+    a = np.array([[1] * 30 + [0] * 10 + [1] * 50 + [0] * 10])  # 30 only A, 10 only B, 50 both, 10 neither
+    b = np.array([[0] * 30 + [1] * 10 + [1] * 50 + [0] * 10])
+    result = paired_over_scenarios(a, b)
+    assert (result["wins"], result["losses"], result["ties"]) == (30, 10, 60)
+    mcnemar = 2 * sum(math.comb(40, k) for k in range(11)) / 2**40
+    assert result["sign_test_p"] == pytest.approx(mcnemar)
+
+
+def test_slope_and_its_interval_by_hand() -> None:
+    x = np.arange(2000, 3001, 50)
+    assert slope(x, 3.0 * x - 7) == pytest.approx(3.0)
+    est = mean_interval([1.0, 2.0, 3.0])
+    half = 4.302652729911275 / math.sqrt(3)  # t(0.975, 2) · s / √n with s = 1
+    assert est["mean"] == 2.0 and est["ci95"] == [pytest.approx(2 - half), pytest.approx(2 + half)]
+    with pytest.raises(ValueError, match="two or more"):
+        slope(np.array([1.0]), np.array([1.0]))
+
+
+def record(name: str, episodes: int, points: dict[int, float], outcomes: list[str] | None = None) -> RunRecord:
+    curve = [CurvePoint(ep, rate, None, 0, 0.0) for ep, rate in points.items()]
+    test = None if outcomes is None else {"episode_outcomes": outcomes, "success_rate": outcomes.count("success")}
+    return RunRecord(Path(name), {"seed": 0, "episodes": episodes}, curve, episodes, 0, 0.0, test)
+
+
+def test_late_slopes_use_episodes_2000_to_3000_of_runs_that_reached_them() -> None:
+    # Success falls 10 points per 1,000 episodes after 2,000 (and rose before: left out).
+    falling = {ep: (0.1 + ep / 10_000 if ep < 2000 else 0.5 - (ep - 2000) / 10_000) for ep in range(50, 3001, 50)}
+    steeper = {ep: 0.6 - (ep - 2000) / 5_000 for ep in range(2000, 3001, 50)}
+    groups = {
+        "QC-SAC w/o SDDU": [record("a", 3000, falling), record("b", 3000, steeper), record("c", 2500, steeper)],
+        "QC-SAC": [record("d", 3000, falling)],
+    }
+    (only,) = late_slopes(groups)
+    assert only["configuration"] == "QC-SAC w/o SDDU" and only["runs"] == 2, "c stopped at 2,500; QC-SAC has one run"
+    assert only["per_run"] == {"a": pytest.approx(-10.0), "b": pytest.approx(-20.0)}
+    assert only["mean"] == pytest.approx(-15.0) and only["ci95"][1] > only["ci95"][0]
+
+
+def test_paired_tests_take_the_papers_pairs_whose_runs_are_all_scored() -> None:
+    win, lose = ["success"] * 3 + ["collision"], ["collision"] * 3 + ["success"]
+    groups = {
+        "QC-SAC": [record("q0", 10, {}, win), record("q1", 10, {}, win)],
+        "SAC": [record("s0", 10, {}, lose)],
+        "BC": [record("b0", 10, {}, win), record("b1", 10, {}, None)],  # one unscored: no pair
+    }
+    (pair,) = paired_tests(groups)
+    assert (pair["better"], pair["than"]) == ("QC-SAC", "SAC")
+    assert pair["difference"] == pytest.approx(0.5) and (pair["wins"], pair["losses"]) == (3, 1)
