@@ -26,12 +26,26 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import INTERRUPTED, Parser, UsageError, json_object, plain, run
-from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
+from qcsac.learn.settings import (
+    ABLATIONS,
+    LOG_STD_BOUNDS,
+    METHODS,
+    PRECISIONS,
+    RESUMABLE,
+    TrainSettings,
+    field_docs,
+)
 from qcsac.run_folder import CHECKPOINT, write_summary
 
 PROG = "python -m qcsac.train"
 SWITCHES = ("qnfd", "sddu", "fer")
-CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": (*PRECISIONS, "auto")}
+CHOICES = {
+    "method": METHODS,
+    "ablation": ABLATIONS,
+    "device": ("cpu", "cuda"),
+    "precision": (*PRECISIONS, "auto"),
+    "log_std_bound": LOG_STD_BOUNDS,
+}
 BYTES_PER_TRANSITION = 4 * (2 * 98 + 2 + 2)
 """Replay memory per transition: float32 s, s′, a, r and done (98-entry observations)."""
 

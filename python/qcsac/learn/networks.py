@@ -22,6 +22,8 @@ from qcsac.learn.precision import MasterWeights, full_precision
 
 LOG_STD_MIN = -5.0
 LOG_STD_MAX = 2.0
+CLIP_LOG_STD_MIN = -20.0
+"""Stable-Baselines3's lower clip of log σ (``log_std_bound="clip"``)."""
 _EPS = 1e-6
 
 
@@ -47,13 +49,19 @@ class Actor(MasterWeights):
     """
 
     def __init__(
-        self, observation_size: int, action_size: int, hidden: int, obs_scale: np.ndarray | None = None
+        self,
+        observation_size: int,
+        action_size: int,
+        hidden: int,
+        obs_scale: np.ndarray | None = None,
+        log_std_bound: str = "squash",
     ) -> None:
         super().__init__()
         self.scaler = ObservationScaler(observation_scale(observation_size) if obs_scale is None else obs_scale)
         self.body = nn.Sequential(nn.Linear(observation_size, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
         self.head = nn.Linear(hidden, 2 * action_size)
         self.action_size = action_size
+        self.log_std_bound = log_std_bound
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Mean and log-std of the pre-tanh Gaussian."""
@@ -61,6 +69,8 @@ class Actor(MasterWeights):
         h = torch.relu(F.linear(self.scaler(obs).to(w1.dtype), w1, b1))
         h = torch.relu(F.linear(h, w2, b2))
         mean, log_std = full_precision(F.linear(h, w_head, b_head)).chunk(2, dim=-1)
+        if self.log_std_bound == "clip":  # SB3's: the head's output itself, clipped (σ ≈ 1 untrained)
+            return mean, log_std.clamp(CLIP_LOG_STD_MIN, LOG_STD_MAX)
         # Smoothly bounded log-std (CleanRL's form): no dead gradient at the clamp.
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1.0)
         return mean, log_std

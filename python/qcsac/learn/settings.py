@@ -20,6 +20,10 @@ ABLATIONS = ("full", "no-sddu", "no-qnfd", "none")
 """QC-SAC ablations of the paper's Fig. 7c: which of QNfD and SDDU are kept."""
 
 PRECISIONS = ("fp32", "bf16")
+LOG_STD_BOUNDS = ("squash", "clip")
+"""How the actor bounds log σ: ``squash``, smoothly into [−5, 2] (CleanRL's form; an
+untrained actor starts at σ ≈ e^−1.5); ``clip``, a hard clip to [−20, 2] (Stable-Baselines3's;
+σ ≈ 1 at the start). The "why" experiments' SAC baseline compares them (results/why-v2/)."""
 
 """Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
 
@@ -51,6 +55,8 @@ class TrainSettings:
     activations; weights, optimiser state, targets and losses stay fp32; acting stays fp32)."""
     hidden: int = 256
     """Width of both hidden layers of the actor and of each critic."""
+    log_std_bound: str = "squash"
+    """How the actor bounds log σ: ``squash`` (smooth, into [−5, 2]) or ``clip`` (SB3's hard clip to [−20, 2])."""
     gamma: float = 0.99
     """Discount factor γ."""
     tau: float = 0.005
@@ -103,6 +109,8 @@ class TrainSettings:
             raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
+        if self.log_std_bound not in LOG_STD_BOUNDS:
+            raise ValueError(f"log_std_bound must be one of {LOG_STD_BOUNDS}, got {self.log_std_bound!r}")
         if self.ablation != "full" and self.method != "qcsac":
             raise ValueError("--ablation applies to qcsac; use --qnfd/--sddu for the other methods")
         if self.method == "bc" and self.qnfd:
