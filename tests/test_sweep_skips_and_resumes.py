@@ -6,6 +6,7 @@ their seed); a mistake in the command is one line and exit status 2 with nothing
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import signal
@@ -30,6 +31,7 @@ TINY = [
     "episodes=2", "hidden=16", "batch_size=32", "demo_batch_size=32", "learning_starts=32",
     "buffer_size=2000", "eval_every=2", "eval_episodes=2",
 ]  # fmt: skip
+ROOT = Path(__file__).resolve().parents[1]
 GRID = ["--methods", "sac", "--seeds", "0", "1"]
 S0, S1 = (s.name for s in grid.expand_grid(["sac"], ["full"], [0, 1], grid.parse_assignments(TINY), Path()))
 """The grid's run names (``sac-s0-`` and a digest of the tiny settings)."""
@@ -76,18 +78,47 @@ def test_other_settings_add_a_digest_that_ignores_resumable_ones(tmp_path: Path)
     assert wide.name == grid.run_name({"hidden": 32, "seed": 0, "method": "sac"}), "the digest ignores key order"
 
 
+EVERY_SETTING: dict[str, Any] = {
+    "method": "qcsac", "ablation": "no-sddu", "qnfd": True, "sddu": False, "fer": False, "seed": 3,
+    "episodes": 7, "num_envs": 2, "device": "cuda", "precision": "bf16", "hidden": 32, "gamma": 0.95,
+    "tau": 0.01, "lr": 1e-3, "batch_size": 32, "demo_batch_size": 16, "buffer_size": 1000,
+    "learning_starts": 64, "target_entropy": -1.5, "initial_alpha": 0.5, "bc_lambda": 0.2,
+    "bc_action_clip": 0.99, "fer_scale": 0.25, "demos": "d.npz", "demo_capacity": 10, "eval_every": 5,
+    "eval_episodes": 3, "checkpoint_every": 4, "status_every": 2, "config": {"road": {"friction": 1.0}},
+}  # fmt: skip
+"""A value other than the default for every setting (the method apart: an ablation is QC-SAC's)."""
+
+
 def test_train_flags_give_train_the_same_settings(tmp_path: Path) -> None:
-    args: dict[str, Any] = {
-        "method": "sac",
-        "seed": 3,
-        "fer": False,
-        "qnfd": True,
-        "gamma": 0.95,
-        "config": {"road": {"friction": 1.0}},
-    }
-    spec = grid.specs_from([args], tmp_path)[0]
-    parsed = vars(train_parser().parse_args(spec.train_flags()))
-    assert TrainSettings(**{k: parsed[k] for k in args}) == TrainSettings(**args)
+    # Every setting the sweep writes, train's parser reads back to the same value and type,
+    # and the sweep's own --set reads the same text to the same value.
+    assert set(EVERY_SETTING) == {f.name for f in dataclasses.fields(TrainSettings)}
+    assert all(v != getattr(TrainSettings(), k) for k, v in EVERY_SETTING.items() if k != "method")
+    spec = grid.specs_from([EVERY_SETTING], tmp_path)[0]
+    flags = spec.train_flags()
+    parsed = vars(train_parser().parse_args(flags))
+    parsed.pop("threads"), parsed.pop("force_precision"), parsed.pop("force"), parsed.pop("debug")
+    assert {k: v for k, v in parsed.items() if v is not None} == EVERY_SETTING
+    assert all(type(parsed[k]) is type(v) for k, v in EVERY_SETTING.items())
+    texts = [f"{flags[i][2:]}={flags[i + 1]}" for i in range(len(flags) - 1) if not flags[i + 1].startswith("--")]
+    assert grid.parse_assignments(texts) == {k: v for k, v in EVERY_SETTING.items() if k not in ("qnfd", "sddu", "fer")}
+
+
+def test_the_committed_study_keeps_its_run_names_and_settings() -> None:
+    # results/study-v2's command (its README): the sweep names the committed run folders,
+    # and the train command it starts for each gives the settings that run recorded.
+    study = ROOT / "results" / "study-v2"
+    extra = grid.parse_assignments(
+        ["hidden=128", "precision=fp32", "episodes=3000", "eval_every=50", "eval_episodes=100"]
+    )
+    specs = {s.name: s for s in grid.read_file(study / "runs.json", extra, study / "runs")}
+    committed = sorted(p.name for p in (study / "runs").iterdir() if (p / "config.json").exists())
+    assert len(committed) > 10 and set(committed) <= set(specs)
+    for name in committed:
+        parsed = vars(train_parser().parse_args(specs[name].train_flags()))
+        given = {k: v for k, v in parsed.items() if k in EVERY_SETTING}
+        recorded = json.loads((study / "runs" / name / "config.json").read_text())["settings"]
+        assert TrainSettings(**given) == TrainSettings.from_dict(recorded), name
 
 
 def test_set_values_are_typed_like_train_options() -> None:
@@ -115,6 +146,7 @@ def test_json_and_toml_files_list_argument_sets_and_set_overrides_them(tmp_path:
         (["--set", "hiden=32"], ["'hiden'", "not a training setting"]),
         (["--set", "hidden=wide"], ["hidden", "int"]),
         (["--set", "gamma=1.5"], ["gamma must be in (0, 1)"]),
+        (["--set", "device=gpu"], ["device", "cpu, cuda"]),
         (["--set", "out=x"], ["out", "ROOT/NAME"]),
         (["--set", "seed=3"], ["--seeds"]),
         (["--methods", "sac", "--ablations", "none", "--set", "qnfd=maybe"], ["true or false"]),

@@ -25,13 +25,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import INTERRUPTED, Parser, UsageError, json_object, plain, run
-from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
+from qcsac._cli import INTERRUPTED, Parser, UsageError, plain, run
+from qcsac.learn import flags
+from qcsac.learn.settings import PRECISIONS, RESUMABLE, TrainSettings, field_docs
 from qcsac.run_folder import CHECKPOINT, write_summary
 
 PROG = "python -m qcsac.train"
-SWITCHES = ("qnfd", "sddu", "fer")
-CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": (*PRECISIONS, "auto")}
 BYTES_PER_TRANSITION = 4 * (2 * 98 + 2 + 2)
 """Replay memory per transition: float32 s, s′, a, r and done (98-entry observations)."""
 
@@ -49,12 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description=(__doc__ or "").split("\n\n")[0],
         formatter_class=_HelpFormatter,
-        epilog=f"With --resume only {', '.join('--' + n.replace('_', '-') for n in RESUMABLE)} may change.",
+        epilog=f"With --resume only {', '.join(flags.flag(n) for n in RESUMABLE)} may change.",
     )
     docs = field_docs()
     defaults = TrainSettings()
     for f in dataclasses.fields(TrainSettings):
-        flag = f"--{f.name.replace('_', '-')}"
         default = getattr(defaults, f.name)
         shown = "from --method and --ablation" if f.name in ("qnfd", "sddu") else json.dumps(default)
         if f.name == "demos":
@@ -62,19 +60,12 @@ def build_parser() -> argparse.ArgumentParser:
         help_text = f"{plain(docs[f.name])} (default: {shown})"
         if f.name == "precision":
             help_text += "; auto: bf16 where this CPU runs it faster (measured), else fp32"
+        kwargs = flags.argument(f.name)
+        if f.name == "precision":  # resolved to a TrainSettings precision before the run starts
+            kwargs["choices"] = (*PRECISIONS, "auto")
         # SUPPRESS: only flags actually given reach the settings, so a resume can tell them apart.
-        kwargs: dict[str, Any] = {"default": argparse.SUPPRESS, "help": help_text.replace("%", "%%")}
-        if f.name in SWITCHES:
-            kwargs["action"] = argparse.BooleanOptionalAction
-        elif f.name == "config":
-            kwargs.update(type=json_object, metavar="JSON")
-        elif f.name in CHOICES:
-            kwargs["choices"] = CHOICES[f.name]
-        elif f.name == "demos":
-            kwargs["metavar"] = "PATH"
-        else:
-            kwargs["type"] = type(default)
-        parser.add_argument(flag, **kwargs)
+        kwargs.update(default=argparse.SUPPRESS, help=help_text.replace("%", "%%"))
+        parser.add_argument(flags.flag(f.name), **kwargs)
     parser.add_argument("--out", type=Path, help="run directory (default: runs/METHOD-ABLATION-SEED)")
     parser.add_argument("--force", action="store_true", help="replace a run already in --out (default: refuse)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its last checkpoint")

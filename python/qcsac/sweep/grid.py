@@ -12,7 +12,6 @@ here, so a typo is one error before anything starts, not N broken runs.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import importlib
 import json
@@ -23,12 +22,10 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import UsageError
+from qcsac.learn import flags
+from qcsac.learn.flags import DEFAULTS, FIELDS
 from qcsac.learn.settings import RESUMABLE, TrainSettings
 
-DEFAULTS = TrainSettings()
-FIELDS = tuple(f.name for f in dataclasses.fields(TrainSettings))
-SWITCHES = ("qnfd", "sddu", "fer")
-"""Settings given as ``--x`` / ``--no-x`` to ``qcsac.train``."""
 IDENTITY = ("method", "ablation", "seed")
 """Settings spelled out in a run's name; the digest covers the others."""
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
@@ -52,16 +49,7 @@ class RunSpec:
 
     def train_flags(self) -> list[str]:
         """``self.args`` as ``python -m qcsac.train`` options."""
-        flags = []
-        for key, value in sorted(self.args.items()):
-            flag = "--" + key.replace("_", "-")
-            if key in SWITCHES:
-                flags.append(flag if value else f"--no-{flag[2:]}")
-            elif key == "config":
-                flags += [flag, json.dumps(value, sort_keys=True)]
-            else:
-                flags += [flag, str(value)]
-        return flags
+        return flags.to_flags(self.args)
 
 
 def parse_assignments(items: Iterable[str]) -> dict[str, Any]:
@@ -73,28 +61,11 @@ def parse_assignments(items: Iterable[str]) -> dict[str, Any]:
         if not sep or not key:
             raise UsageError(f"--set takes KEY=VALUE, got {item!r}")
         _check_key(key, "--set")
-        out[key] = _parse_value(key, text)
-    return out
-
-
-def _parse_value(key: str, text: str) -> Any:
-    if key in SWITCHES:
-        if text.lower() not in ("true", "false"):
-            raise UsageError(f"--set {key}= takes true or false, got {text!r}")
-        return text.lower() == "true"
-    if key == "config":
         try:
-            value = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise UsageError(f"--set config= takes a JSON object ({err.msg}): {text!r}") from err
-        return value
-    if key == "demos":
-        return text
-    kind = type(getattr(DEFAULTS, key))
-    try:
-        return kind(text)
-    except ValueError as err:
-        raise UsageError(f"--set {key}= takes {kind.__name__} values, got {text!r}") from err
+            out[key] = flags.from_text(key, text)
+        except ValueError as err:
+            raise UsageError(f"--set {key}= {err}") from err
+    return out
 
 
 def _check_key(key: str, where: str) -> None:
@@ -108,17 +79,7 @@ def _check_types(args: Mapping[str, Any], where: str) -> None:
     """Types as train's command line would parse them, so a file's ``hidden = 32.0`` fails here."""
     for key, value in args.items():
         _check_key(key, where)
-        if key in SWITCHES:
-            ok = isinstance(value, bool)
-        elif key == "config":
-            ok = isinstance(value, dict)
-        elif key == "demos":
-            ok = isinstance(value, str)
-        elif isinstance(getattr(DEFAULTS, key), float):
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        else:
-            ok = isinstance(value, type(getattr(DEFAULTS, key))) and not isinstance(value, bool)
-        if not ok:
+        if not flags.check_value(key, value):
             raise UsageError(f"{where}: {key} = {value!r} has the wrong type")
 
 
