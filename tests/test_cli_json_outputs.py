@@ -12,7 +12,7 @@ from qcsac.sim import Outcome
 
 def test_rollout_table(tmp_path: Path, capsys: object) -> None:
     out = tmp_path / "rollout.json"
-    rollout.main(["--episodes", "8", "--seed", "0", "--json", str(out)])
+    assert rollout.main(["--episodes", "8", "--seed", "0", "--json", str(out)]) == 0
     tables = json.loads(out.read_text())
     assert set(tables) == {"zero", "random"}
     for table in tables.values():
@@ -25,7 +25,7 @@ def test_bench_json(tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
     rust = tmp_path / "rust.json"
     rust.write_text(json.dumps({"sim": [{"num_envs": 64, "threads": 1, "env_steps_per_s": 1000.0}]}))
-    bench.main(["--seconds", "0.02", "--threads", "1", "--json", str(out), "--compare", str(rust)])
+    assert bench.main(["--seconds", "0.02", "--threads", "1", "--json", str(out), "--compare", str(rust)]) == 0
     summary = json.loads(out.read_text())
     assert [row["num_envs"] for row in summary["sim"]] == list(bench.BATCH_SIZES)
     assert all(row["threads"] == 1 and row["env_steps_per_s"] > 0 for row in summary["sim"])

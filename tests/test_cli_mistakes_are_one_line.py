@@ -3,6 +3,8 @@ written to disk; ``--debug`` shows the traceback as well; Ctrl-C is one line and
 
 from __future__ import annotations
 
+import importlib
+import json
 import subprocess
 import sys
 from collections.abc import Callable
@@ -38,7 +40,7 @@ def test_render_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], arg
     argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
     if "--out" not in argv and "--out-dir" not in argv:
         argv += ["--out", str(tmp_path / "out" / "e.gif")]
-    status = exit_status(lambda: render.cli(argv))
+    status = exit_status(lambda: render.main(argv))
     one_line_error(capsys, status, render.PROG, *words)
     assert list(tmp_path.iterdir()) == []
 
@@ -57,7 +59,7 @@ def test_missing_optional_package(
         raise MissingExtraError(f"{purpose} needs {module}: pip install 'qcsac[{extra}]'")
 
     monkeypatch.setattr("qcsac.recording.require", missing)
-    status = render.cli(["--out", str(tmp_path / "e.mp4")])
+    status = render.main(["--out", str(tmp_path / "e.mp4")])
     one_line_error(capsys, status, render.PROG, "qcsac[video]")
     assert list(tmp_path.iterdir()) == []
 
@@ -75,7 +77,7 @@ def test_demos_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], args
     argv = ["--episodes", "1", *(a.replace("{tmp}", str(tmp_path)) for a in args)]
     if "--out" not in argv:
         argv += ["--out", str(tmp_path / "sub" / "d.npz")]
-    status = exit_status(lambda: demos_cli.cli(argv))
+    status = exit_status(lambda: demos_cli.main(argv))
     one_line_error(capsys, status, demos_cli.PROG, *words)
     assert list(tmp_path.iterdir()) == []
 
@@ -114,3 +116,91 @@ def test_module_run_prints_no_traceback(tmp_path: Path) -> None:
     assert done.stderr.count("\n") == 1 and "road.frction" in done.stderr and "Traceback" not in done.stderr
     debug = subprocess.run([*command, "--debug"], capture_output=True, text=True, check=False)
     assert "Traceback" in debug.stderr
+
+
+# Every command -------------------------------------------------------------------------
+
+COMMANDS = {
+    "qcsac.train": ["--threads", "0"],
+    "qcsac.evaluate": ["nowhere", "--episodes", "0"],
+    "qcsac.render": ["--out-dir", "{tmp}/v", "--episodes", "0"],
+    "qcsac.rollout": ["--episodes", "0"],
+    "qcsac.drive": ["--record", "{tmp}/d.npz", "--seed", "many"],
+    "qcsac.demos.__main__": ["--out", "{tmp}/d.npz", "--episodes", "-1"],
+    "qcsac.bench.simulator": ["--seconds", "0"],
+    "qcsac.bench.learner": ["--rounds", "0"],
+    "qcsac.bench.footprint": ["--episode-length", "0"],
+    "qcsac.bench.sb3_sac": ["--out", "{tmp}/sb3", "--episodes", "0"],
+    "qcsac.oracle.__main__": ["--episodes", "0"],
+    "qcsac.oracle.audit": ["--scenarios", "0"],
+    "qcsac.study.__main__": ["{tmp}", "--threads", "0"],
+    "qcsac.sweep.__main__": ["--root", "{tmp}/sweep", "--workers", "0"],
+}
+"""Each command's module and a command line ending in a bad value of one of its flags."""
+
+
+def test_every_console_script_is_a_modules_main() -> None:
+    tomllib = pytest.importorskip("tomllib")
+    pyproject = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    targets = set(pyproject["project"]["scripts"].values())
+    assert {t.partition(":")[2] for t in targets} == {"main"}
+    assert {t.partition(":")[0] for t in targets} <= set(COMMANDS)
+
+
+@pytest.mark.parametrize("module", sorted(COMMANDS))
+def test_every_commands_main_returns_2_with_one_line_for_a_bad_flag_value(
+    module: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    if module == "qcsac.drive":
+        pytest.importorskip("pygame")
+    if module in ("qcsac.bench.learner", "qcsac.bench.footprint", "qcsac.bench.sb3_sac"):
+        pytest.importorskip("torch")
+    command = importlib.import_module(module)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in COMMANDS[module]]
+    status = command.main(argv)
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.count("\n") == 1 and ": error: " in err and argv[-2] in err, err
+    assert command.main(["--help"]) == 0
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("module", "argv"),
+    [
+        ("qcsac.evaluate", ["nowhere"]),
+        ("qcsac.oracle.__main__", []),
+        ("qcsac.oracle.audit", []),
+        ("qcsac.study.__main__", ["{tmp}"]),
+        ("qcsac.render", ["--test-episode", "0"]),
+    ],
+)
+def test_the_evaluation_seed_is_eval_seed_everywhere(
+    module: str, argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    command = importlib.import_module(module)
+    assert command.main(["--help"]) == 0
+    assert "--eval-seed" in capsys.readouterr().out
+    if module != "qcsac.render":  # render's --seed seeds its episodes
+        args = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+        assert command.main([*args, "--seed", "1"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "unrecognized arguments: --seed 1" in err, err
+
+
+def test_render_seed_seeds_the_episode_and_eval_seed_picks_the_test_episode(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from qcsac.scoring import evaluation_scenarios
+
+    out, summary = str(tmp_path / "t.gif"), tmp_path / "t.json"
+    args = ["--policy", "zero", "--test-episode", "2", "--out", out, "--json", str(summary)]
+    assert render.main([*args, "--eval-seed", "1", "--seed", "5"]) == 0
+    shown = json.loads(summary.read_text())
+    assert shown["eval_seed"] == 1 and shown["test_episode"] == 2
+    assert shown["scenario"] == json.loads(json.dumps(evaluation_scenarios(3, 1, threads=1)[-1]))
+    assert render.main([*args, "--seed", "5"]) == 0
+    assert json.loads(summary.read_text())["scenario"] == json.loads(json.dumps(evaluation_scenarios(3, 0)[-1]))
+    capsys.readouterr()
+    assert render.main(["--eval-seed", "1", "--out", out]) == 2
+    assert "--eval-seed picks the test set of --test-episode" in capsys.readouterr().err

@@ -37,9 +37,10 @@ def test_cli_runs_as_a_module(tmp_path: Path) -> None:
     assert json.loads(summary_path.read_text())["episodes"] == 2
 
 
-def test_cli_refuses_unknown_settings(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="unknown demonstrator settings"):
-        main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--set", "bravery=1"])
+def test_cli_refuses_unknown_settings(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--set", "bravery=1"]) == 2
+    assert "unknown demonstrator settings" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_builtin_set_is_made_once_and_cached(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -266,9 +266,7 @@ def test_render_test_episode_plays_evaluates_scenario(tmp_path: Path) -> None:
         r = json.loads((tmp_path / "r.json").read_text())
         assert r["outcome"] == scored["episode_outcomes"][k] and r["test_episode"] == k
         assert r["episode_return"] == pytest.approx(scored["episode_returns"][k], abs=1e-3)
-    with pytest.raises(SystemExit) as e:
-        render(["--episodes", "3"])
-    assert e.value.code == 2
+    assert render(["--episodes", "3"]) == 2
 
 
 def test_the_car_is_anti_aliased_and_its_heading_shows_above_the_velocity() -> None:

@@ -66,12 +66,14 @@ def test_cli_exports_into_minaris_folder(minari_root: Path, tmp_path: Path) -> N
     assert minari.load_dataset("qcsac/cli/demos-v0").total_episodes == 1
 
 
-def test_existing_target_or_bad_id_fail_before_anything_is_written(minari_root: Path, tmp_path: Path) -> None:
+def test_existing_target_or_bad_id_fail_before_anything_is_written(
+    minari_root: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     (tmp_path / "taken").mkdir()
-    with pytest.raises(FileExistsError):
-        demos_main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--minari", str(tmp_path / "taken")])
-    with pytest.raises(ValueError, match="Malformed dataset ID"):
-        demos_main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--minari-id", "no version"])
+    assert demos_main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--minari", str(tmp_path / "taken")]) == 2
+    assert "taken exists" in capsys.readouterr().err
+    assert demos_main(["--episodes", "1", "--out", str(tmp_path / "d.npz"), "--minari-id", "no version"]) == 2
+    assert "Malformed dataset ID" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
 
 

@@ -150,7 +150,7 @@ def test_no_display_is_one_line_and_status_2(
     for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setattr("sys.platform", "linux")
-    assert drive.cli(["--record", str(tmp_path / "mine.npz")]) == 2
+    assert drive.main(["--record", str(tmp_path / "mine.npz")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no display" in err
     assert list(tmp_path.iterdir()) == []
@@ -170,6 +170,6 @@ def test_corrupt_record_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureF
 
     record = tmp_path / "mine.npz"
     record.write_bytes(b"not a zip")
-    assert drive.cli(["--record", str(record)]) == 2
+    assert drive.main(["--record", str(record)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "corrupt" in err

@@ -168,11 +168,7 @@ def test_mistakes_are_one_line_and_run_nothing(
     (tmp_path / "typed.json").write_text(json.dumps([{"method": "sac", "hidden": 32.0}]))
     (tmp_path / "bad.json").write_text("[{")
     root = tmp_path / "root"
-    status: int | str | None
-    try:
-        status = sweep_main(["--root", str(root), *(a.replace("{tmp}", str(tmp_path)) for a in args)])
-    except SystemExit as stop:  # argparse's own errors
-        status = stop.code
+    status = sweep_main(["--root", str(root), *(a.replace("{tmp}", str(tmp_path)) for a in args)])
     err = capsys.readouterr().err
     assert status == 2
     assert err.count("\n") == 1 and err.startswith("python -m qcsac.sweep: error: "), err

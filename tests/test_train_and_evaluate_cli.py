@@ -126,7 +126,7 @@ def test_evaluate_cli_writes_the_table_row(demo_file: Path, tmp_path: Path, caps
     out = tmp_path / "run"
     assert train_main(["--method", "bc", "--episodes", "2", "--demos", str(demo_file), "--out", str(out), *TINY]) == 0
     summary = tmp_path / "eval.json"
-    assert evaluate_main([str(out), "--episodes", "20", "--seed", "3", "--json", str(summary)]) == 0
+    assert evaluate_main([str(out), "--episodes", "20", "--eval-seed", "3", "--json", str(summary)]) == 0
     result = json.loads(summary.read_text())
     assert {"episodes", "success", "fail", "success_rate", "outcomes"} <= set(result)
     assert len(result["episode_outcomes"]) == result["episodes"]
@@ -134,7 +134,7 @@ def test_evaluate_cli_writes_the_table_row(demo_file: Path, tmp_path: Path, caps
     assert sum(result["outcomes"].values()) == 20
     assert "success rate" in capsys.readouterr().out
     # The same seed gives the same row; evaluation never touches training's scenarios.
-    assert evaluate_main([str(out), "--episodes", "20", "--seed", "3", "--json", str(summary)]) == 0
+    assert evaluate_main([str(out), "--episodes", "20", "--eval-seed", "3", "--json", str(summary)]) == 0
     assert json.loads(summary.read_text()) == result
 
 
@@ -167,10 +167,7 @@ def test_settings_that_cannot_train_are_refused_before_anything_is_written(
     flags: list[str], words: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "run"
-    try:
-        code: int | str | None = train_main([*flags, "--out", str(out)])
-    except SystemExit as e:  # argparse's own refusals
-        code = e.code
+    code = train_main([*flags, "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and words in err, err
     assert not out.exists()
@@ -222,8 +219,7 @@ def test_a_run_without_gradient_steps_says_so(
 
 
 def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit):
-        train_main(["--help"])
+    assert train_main(["--help"]) == 0
     text = capsys.readouterr().out
     assert ":data:" not in text and "``" not in text and "--threads" in text
 

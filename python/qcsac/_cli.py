@@ -5,6 +5,8 @@ argument, an unknown or invalid setting, a missing or corrupt file, a missing op
 package — into ``prog: error: <one line>`` on stderr and exit status 2, and Ctrl-C into
 ``prog: interrupted`` and 130. ``--debug`` (anywhere on the line) shows the traceback
 as well, with the same exit status. ``Parser`` is an ``argparse.ArgumentParser`` whose own errors are one line too.
+Every command's ``main(argv)`` is ``run`` of its own ``_main`` and returns the status (argparse's
+own exits included) rather than raising ``SystemExit``.
 """
 
 from __future__ import annotations
@@ -65,6 +67,11 @@ def run(main: Callable[[list[str] | None], int], argv: list[str] | None, prog: s
     args = sys.argv[1:] if argv is None else argv
     try:
         return main(argv)
+    except SystemExit as stop:  # argparse's --help and its errors, already printed: the status, returned
+        if stop.code is None or isinstance(stop.code, int):
+            return stop.code or 0
+        print(stop.code, file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         if DEBUG_FLAG in args:
             traceback.print_exc()

@@ -246,7 +246,7 @@ def display_problem(environ: dict[str, str] | None = None, platform: str | None 
     return "no display to open the recorder's window on (DISPLAY and WAYLAND_DISPLAY are unset); run it on a desktop"
 
 
-def main(argv: list[str] | None = None) -> int:
+def _main(argv: list[str] | None = None) -> int:
     """Runs the recorder; returns the exit status."""
     args = parse_args(argv)
     require("pygame", "drive", "The driving recorder")
@@ -269,10 +269,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def cli(argv: list[str] | None = None) -> int:
-    """``qcsac-drive``: ``main`` with one-line errors."""
-    return run_cli(main, argv, PROG)
+def main(argv: list[str] | None = None) -> int:
+    """Entry point (``qcsac-drive``): one-line errors (exit 2), Ctrl-C 130."""
+    return run_cli(_main, argv, PROG)
 
 
 if __name__ == "__main__":
-    sys.exit(cli())
+    sys.exit(main())

@@ -1,4 +1,4 @@
-"""``python -m qcsac.evaluate CHECKPOINT --episodes 500 --seed S``: the paper's Table I row.
+"""``python -m qcsac.evaluate CHECKPOINT --episodes 500 --eval-seed S``: the paper's Table I row.
 
 Deterministic (mean) actions on random test scenarios whose seeds are disjoint from
 training's; prints success rate, successes and failures, and each failure outcome.
@@ -76,7 +76,7 @@ def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt, checkpoint.pt or an SB3 model zip")
     parser.add_argument("--episodes", type=int, default=500, help="test episodes (default: 500)")
-    parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
+    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed: which test set (default: 0)")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument(
         "--oracle",
@@ -106,12 +106,12 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
-    labels = None if args.no_oracle else labels_for(args.oracle, args.episodes, args.seed, args.config)
-    summary, outcomes = score(policy, args.checkpoint, args.episodes, args.seed, args.config, args.threads, labels)
+    labels = None if args.no_oracle else labels_for(args.oracle, args.episodes, args.eval_seed, args.config)
+    summary, outcomes = score(policy, args.checkpoint, args.episodes, args.eval_seed, args.config, args.threads, labels)
     if "oracle" not in summary and not args.no_oracle:
         print(
-            f"oracle: no labels of these {args.episodes} scenarios (seed {args.seed}, this config); "
-            f"python -m qcsac.oracle --episodes {args.episodes} --seed {args.seed} makes them",
+            f"oracle: no labels of these {args.episodes} scenarios (evaluation seed {args.eval_seed}, this config); "
+            f"python -m qcsac.oracle --episodes {args.episodes} --eval-seed {args.eval_seed} makes them",
             file=sys.stderr,
         )
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
@@ -127,7 +127,7 @@ def _main(argv: list[str] | None = None) -> int:
     if args.video is not None:
         picked = pick_videos(outcomes, args.video_episodes)
         summary["videos"] = [
-            str(p) for p in record_videos(policy, picked, args.seed, args.config, args.video, args.video_format)
+            str(p) for p in record_videos(policy, picked, args.eval_seed, args.config, args.video, args.video_format)
         ]
         print(f"videos: {len(picked)} episodes in {args.video}")
     if args.json is not None:

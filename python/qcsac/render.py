@@ -8,8 +8,9 @@
 ``.zip`` (anything ``qcsac.load_policy`` reads), or ``zero``, ``random`` or
 ``demonstrator``. Episode e of ``--seed`` s is the first episode of env e of
 ``BatchSim(n, seed=s)``: a training-style seed, not ``qcsac.evaluate``'s test set.
-``--test-episode K`` plays evaluate's test episode K of evaluation seed ``--seed``
-instead (its scenario pinned, so a deterministic policy drives it as evaluate scored it).
+``--test-episode K`` plays evaluate's test episode K of ``--eval-seed`` (default 0)
+instead (its scenario pinned, so a deterministic policy drives it as evaluate scored it;
+``--seed`` still seeds the random driver).
 ``--out`` writes episode 0 to one .gif or .mp4 file;
 ``--out-dir`` writes ``--episodes`` files named by index and outcome
 (``qcsac.recording.record_episodes``). MP4 needs ``pip install 'qcsac[video]'``.
@@ -53,14 +54,21 @@ def parse_args(argv: list[str] | None = None) -> Any:
         "--seed",
         type=int,
         default=0,
-        help="episode seed: scenarios and random actions (default 0); with --test-episode, the evaluation seed",
+        help="episode seed: scenarios and random actions (default 0)",
     )
     parser.add_argument(
         "--test-episode",
         type=int,
         default=None,
         metavar="K",
-        help="play qcsac.evaluate's test episode K of evaluation seed --seed (with --out)",
+        help="play qcsac.evaluate's test episode K of --eval-seed (with --out)",
+    )
+    parser.add_argument(
+        "--eval-seed",
+        type=int,
+        default=None,
+        metavar="S",
+        help="with --test-episode: the evaluation seed of the test set, as qcsac.evaluate's (default 0)",
     )
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--out", type=Path, help="one episode to this .gif or .mp4 (default runs/episode.gif)")
@@ -86,7 +94,11 @@ def parse_args(argv: list[str] | None = None) -> Any:
         if args.episodes > 1:
             parser.error(f"--episodes {args.episodes} needs --out-dir (--out writes one episode)")
         args.out = Path("runs/episode.gif")
+    if args.eval_seed is not None and args.test_episode is None:
+        parser.error("--eval-seed picks the test set of --test-episode; without it, --seed seeds the episodes")
     if args.test_episode is not None:
+        if args.eval_seed is None:
+            args.eval_seed = 0
         if args.test_episode < 0:
             parser.error(f"--test-episode must be at least 0, got {args.test_episode}")
         if args.scenario is not None or args.out_dir is not None:
@@ -96,7 +108,7 @@ def parse_args(argv: list[str] | None = None) -> Any:
     return args
 
 
-def main(argv: list[str] | None = None) -> int:
+def _main(argv: list[str] | None = None) -> int:
     """Records the episodes the command line asks for; returns the exit status."""
     args = parse_args(argv)
     BatchSim(1, seed=0, config=args.config, threads=1)
@@ -107,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.test_episode is not None:
         from qcsac.scoring import evaluation_scenarios
 
-        args.scenario = evaluation_scenarios(args.test_episode + 1, args.seed, args.config, threads=1)[-1]
+        args.scenario = evaluation_scenarios(args.test_episode + 1, args.eval_seed, args.config, threads=1)[-1]
         title = f"{title}  test {args.test_episode}"
     if args.out is not None:
         episode = record_episode(
@@ -141,16 +153,16 @@ def main(argv: list[str] | None = None) -> int:
             print(path)
         summary = {"videos": [str(p) for p in paths]}
     if args.test_episode is not None:
-        summary |= {"test_episode": args.test_episode, "eval_seed": args.seed, "scenario": args.scenario}
+        summary |= {"test_episode": args.test_episode, "eval_seed": args.eval_seed, "scenario": args.scenario}
     if args.json is not None:
         write_json(args.json, summary)
     return 0
 
 
-def cli(argv: list[str] | None = None) -> int:
-    """``qcsac-render``: ``main`` with one-line errors."""
-    return run(main, argv, PROG)
+def main(argv: list[str] | None = None) -> int:
+    """Entry point (``qcsac-render``): one-line errors (exit 2), Ctrl-C 130."""
+    return run(_main, argv, PROG)
 
 
 if __name__ == "__main__":
-    sys.exit(cli())
+    sys.exit(main())

@@ -9,18 +9,20 @@ records one episode of each driver.
 
 from __future__ import annotations
 
-import argparse
+import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from qcsac._cli import Parser, run
 from qcsac._io import write_json
 from qcsac.drivers import POLICY_NAMES, named_policy
 from qcsac.recording import record_episode
 from qcsac.sim import BatchSim, Outcome, Policy
 
+PROG = "python -m qcsac.rollout"
 _ENDINGS = [o for o in sorted(Outcome) if o != Outcome.RUNNING]
 
 
@@ -78,9 +80,8 @@ def format_tables(tables: dict[str, Table]) -> str:
     return "\n".join("  ".join(cell.rjust(w) for cell, w in zip(row, widths)) for row in rows)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Command line: the outcome table of the reference drivers."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.rollout", description=__doc__)
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog=PROG, description=__doc__)
     parser.add_argument("--episodes", type=int, default=200, help="episodes per driver")
     parser.add_argument("--seed", type=int, default=0, help="seed of the scenarios and the random driver")
     parser.add_argument("--json", type=Path, help="write {driver: table} here")
@@ -96,7 +97,13 @@ def main(argv: list[str] | None = None) -> None:
         for name in POLICY_NAMES:
             episode = record_episode(named_policy(name, args.seed), args.gif_dir / f"{name}.gif", seed=args.seed)
             print(f"{name}: one episode ({episode.outcome}, {episode.steps} steps) -> {episode.path}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: the outcome table of the reference drivers; one-line errors (exit 2), Ctrl-C 130."""
+    return run(_main, argv, PROG)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

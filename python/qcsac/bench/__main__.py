@@ -1,5 +1,7 @@
 """``python -m qcsac.bench``: the simulator's throughput (``--learner``: the learners')."""
 
+import sys
+
 from qcsac.bench.simulator import main
 
-main()
+sys.exit(main())

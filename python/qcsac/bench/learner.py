@@ -18,7 +18,6 @@ are not implemented, so that axis is reported as such.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -32,11 +31,14 @@ from typing import Any
 import numpy as np
 import torch
 
+from qcsac._cli import Parser
+from qcsac._cli import run as run_cli
 from qcsac._io import write_json
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import PRECISIONS, TrainSettings
 from qcsac.learn.transitions import Batch
 
+PROG = "python -m qcsac.bench.learner"
 OBS, ACT = 98, 2
 WIDTHS = (64, 128, 256)
 STACKED_SEEDS = "not implemented: each seed is its own process (qcsac.sweep); no stacked-network learner exists"
@@ -199,11 +201,11 @@ def run(
     seconds: float = 2.0,
     precisions: list[str] | None = None,
     rounds: int = 5,
-    ab_threads: int = 1,
+    precision_ab_threads: int = 1,
     machine_seconds: float = 20.0,
 ) -> dict[str, Any]:
     """The learner benchmark: per device, width, precision and method, SB3 at equal sizes
-    (fp32); the interleaved precision A/B on ``ab_threads`` threads; the machine figure
+    (fp32); the interleaved precision A/B on ``precision_ab_threads`` threads; the machine figure
     (``machine_seconds`` 0: left out)."""
     precisions = list(precisions or PRECISIONS)
     load_before = os.getloadavg()[0]
@@ -229,7 +231,7 @@ def run(
                     }
                 )
     threads = torch.get_num_threads()
-    torch.set_num_threads(ab_threads)
+    torch.set_num_threads(precision_ab_threads)
     try:
         ab = [precision_ab(w, seconds, d, rounds, precisions) for d in devices for w in WIDTHS]
     finally:
@@ -242,13 +244,14 @@ def run(
     return summary
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Command line: measure, print each row, optionally write JSON."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.bench.learner", description=__doc__)
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog=PROG, description=__doc__)
     parser.add_argument("--seconds", type=float, default=2.0, help="measuring time per case [s] (default: 2)")
     parser.add_argument("--precision", nargs="+", choices=PRECISIONS, help="precisions (default: all)")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the precision A/B (default: 5)")
-    parser.add_argument("--ab-threads", type=int, default=1, help="torch threads of the precision A/B (default: 1)")
+    parser.add_argument(
+        "--precision-ab-threads", type=int, default=1, help="torch threads of the precision A/B (default: 1)"
+    )
     parser.add_argument(
         "--machine-seconds", type=float, default=20.0, help="measuring time of each training run [s] (0: skip)"
     )
@@ -258,8 +261,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", type=Path, help="write the summary here")
     args = parser.parse_args(argv)
     if args.stacked_seeds:
-        parser.exit(2, f"--stacked-seeds: {STACKED_SEEDS}\n")
-    summary = run(args.seconds, args.precision, args.rounds, args.ab_threads, args.machine_seconds)
+        parser.error(f"--stacked-seeds: {STACKED_SEEDS}")
+    if args.seconds <= 0 or args.rounds < 1 or args.precision_ab_threads < 1 or args.machine_seconds < 0:
+        parser.error(
+            "--seconds must be positive, --rounds and --precision-ab-threads at least 1, --machine-seconds at least 0"
+        )
+    summary = run(args.seconds, args.precision, args.rounds, args.precision_ab_threads, args.machine_seconds)
     for key in ("learner", "precision_ab"):
         for row in summary[key]:
             print(json.dumps(row))
@@ -267,7 +274,13 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(summary["machine"]))
     if args.json:
         write_json(args.json, summary)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: measure, print each row, optionally write JSON; one-line errors (exit 2), Ctrl-C 130."""
+    return run_cli(_main, argv, PROG)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

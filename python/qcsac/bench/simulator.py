@@ -41,10 +41,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from qcsac._cli import Parser
+from qcsac._cli import run as run_cli
 from qcsac._io import write_json
 from qcsac.envs import ENV_ID
 from qcsac.sim import ACTION_SIZE, BatchSim
 
+PROG = "python -m qcsac.bench"
 BATCH_SIZES = (1, 64, 256, 1024)
 _ACTION_SETS = 64
 _TICKS_PER_S = 100.0
@@ -310,9 +313,8 @@ def compare(summary: dict[str, Any], rust_json: Path) -> None:
     summary["vs_rust"] = shares
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Command line: measure and print, optionally write JSON."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.bench", description=__doc__)
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog=PROG, description=__doc__)
     parser.add_argument("--seconds", type=float, default=2.0, help="measuring time per case and round [s]")
     parser.add_argument("--rounds", type=int, default=3, help="rounds over all cases (medians over these)")
     parser.add_argument("--threads", type=int, nargs="+", help="thread counts (default: 1 and all cores)")
@@ -327,9 +329,11 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--child", nargs=3, metavar=("ENVS", "THREADS", "SECONDS"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.seconds <= 0 or args.rounds < 1 or any(t < 1 for t in args.threads or []):
+        parser.error("--seconds must be positive, --rounds and --threads at least 1")
     if args.child:
         _child(int(args.child[0]), int(args.child[1]), float(args.child[2]))
-        return
+        return 0
     if args.learner:
         from qcsac.bench import learner as learner_bench
 
@@ -340,7 +344,7 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(summary["machine"]))
         if args.json:
             write_json(args.json, summary)
-        return
+        return 0
     cores = os.cpu_count() or 1
     threads = args.threads or sorted({1, cores})
     summary = run(args.seconds, threads, args.rounds, args.simd_ab)
@@ -348,7 +352,13 @@ def main(argv: list[str] | None = None) -> None:
         compare(summary, args.compare)
     if args.json:
         write_json(args.json, summary)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: measure and print, optionally write JSON; one-line errors (exit 2), Ctrl-C 130."""
+    return run_cli(_main, argv, PROG)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

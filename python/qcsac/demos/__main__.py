@@ -91,7 +91,7 @@ def minari_target(args: argparse.Namespace) -> tuple[Path, str] | None:
     return folder, dataset_id
 
 
-def main(argv: list[str] | None = None) -> int:
+def _main(argv: list[str] | None = None) -> int:
     """Runs the command; returns the exit status."""
     args = parse_args(argv)
     settings = settings_from(args)
@@ -114,10 +114,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def cli(argv: list[str] | None = None) -> int:
-    """``qcsac-demos``: ``main`` with one-line errors."""
-    return run(main, argv, PROG)
+def main(argv: list[str] | None = None) -> int:
+    """Entry point (``qcsac-demos``): one-line errors (exit 2), Ctrl-C 130."""
+    return run(_main, argv, PROG)
 
 
 if __name__ == "__main__":
-    sys.exit(cli())
+    sys.exit(main())

@@ -272,7 +272,7 @@ def _main(argv: list[str] | None = None) -> int:
 
     parser = Parser(prog="python -m qcsac.oracle.audit", description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=200, help="avoidable test scenarios to audit (default 200)")
-    parser.add_argument("--seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)")
+    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)")
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
     parser.add_argument("--episodes", type=int, default=500, help="labelled test episodes to draw from (default 500)")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
@@ -282,9 +282,9 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.scenarios < 1:
         parser.error(f"--scenarios must be at least 1, got {args.scenarios}")
-    found = labels_for(args.labels, args.episodes, args.seed, args.config)
+    found = labels_for(args.labels, args.episodes, args.eval_seed, args.config)
     if found is None:
-        raise ValueError(f"no oracle labels of seed {args.seed}: make them with python -m qcsac.oracle")
+        raise ValueError(f"no oracle labels of evaluation seed {args.eval_seed}: make them with python -m qcsac.oracle")
     labels = found[0]
     avoidable = [label for label in labels.labels if label.avoidable][: args.scenarios]
     if len(avoidable) < args.scenarios:

@@ -7,7 +7,7 @@
 digest of other settings). ``--set KEY=VALUE ...`` gives a setting to every run.
 
 - Local (default): at most ``--workers`` runs at once (default: the machine's cores),
-  each with ``--torch-threads`` threads (default 1), output in ``DIR/NAME/train.log``.
+  each with ``--threads`` torch threads (default 1), output in ``DIR/NAME/train.log``.
 - Resumable: the run folder decides (:mod:`qcsac.sweep.rundir`): a finished run is
   skipped, an unfinished one resumes from its checkpoint (``train --resume``), a new one
   starts. A broken run (train exits non-zero) is reported with its log's last lines;

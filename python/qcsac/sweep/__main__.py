@@ -73,11 +73,11 @@ def build_parser() -> Parser:
         help="local: runs at once; ray without --address: the local Ray's CPUs (default: this machine's cores)",
     )
     parser.add_argument(
-        "--torch-threads",
+        "--threads",
         type=int,
         default=1,
         metavar="K",
-        help="OMP_NUM_THREADS and MKL_NUM_THREADS of each run (default: 1)",
+        help="torch threads of each run: train's --threads, OMP_NUM_THREADS and MKL_NUM_THREADS (default: 1)",
     )
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs run (default: local)")
     parser.add_argument(
@@ -98,8 +98,8 @@ def build_parser() -> Parser:
 def specs_from_args(parser: Parser, argv: list[str] | None) -> tuple[list[RunSpec], argparse.Namespace]:
     """The runs the command line asks for, and the parsed options."""
     args = parser.parse_args(argv)
-    if args.workers < 1 or args.torch_threads < 1:
-        raise UsageError("--workers and --torch-threads must be at least 1")
+    if args.workers < 1 or args.threads < 1:
+        raise UsageError("--workers and --threads must be at least 1")
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address applies to --backend ray")
     extra = grid.parse_assignments(args.set)
@@ -122,7 +122,7 @@ def _main(argv: list[str] | None = None) -> int:
     began = {s.name: rundir.begin_state(s.out, s.target_episodes) for s in specs}
     if args.dry_run:
         for s in specs:
-            line = "skip" if began[s.name] == "finished" else shlex.join(command(s, began[s.name]))
+            line = "skip" if began[s.name] == "finished" else shlex.join(command(s, began[s.name], args.threads))
             print(f"{s.name}  {began[s.name]}  {line}")
         return 0
     view = ProgressView(specs, every_s=args.progress_every)
@@ -149,10 +149,10 @@ def _run(specs: list[RunSpec], args: argparse.Namespace, view: ProgressView) -> 
     if args.backend == "ray":
         from qcsac.sweep.ray_backend import run_ray
 
-        return run_ray(specs, args.workers, args.torch_threads, args.address, view)
+        return run_ray(specs, args.workers, args.threads, args.address, view)
     from qcsac.sweep.local import run_local
 
-    return run_local(specs, args.workers, args.torch_threads, view)
+    return run_local(specs, args.workers, args.threads, view)
 
 
 @contextmanager

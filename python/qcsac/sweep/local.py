@@ -16,16 +16,14 @@ from qcsac.sweep.progress import REDRAW_S, ProgressView
 from qcsac.sweep.runner import RunResult, execute
 
 
-def run_local(
-    specs: Sequence[RunSpec], workers: int, torch_threads: int, view: ProgressView
-) -> tuple[list[RunResult], bool]:
+def run_local(specs: Sequence[RunSpec], workers: int, threads: int, view: ProgressView) -> tuple[list[RunResult], bool]:
     """Each run's result, in ``specs`` order, and whether the sweep was interrupted."""
     stop = threading.Event()
     results: dict[str, RunResult] = {}
     interrupted = False
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="qcsac-sweep") as pool:
         futures: dict[Future[RunResult], RunSpec] = {
-            pool.submit(execute, spec, torch_threads, stop.is_set): spec for spec in specs
+            pool.submit(execute, spec, threads, stop.is_set): spec for spec in specs
         }
         pending = set(futures)
         try:

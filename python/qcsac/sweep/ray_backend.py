@@ -28,7 +28,7 @@ from qcsac.sweep.runner import RunResult, execute
 
 
 def run_ray(
-    specs: Sequence[RunSpec], workers: int, torch_threads: int, address: str | None, view: ProgressView
+    specs: Sequence[RunSpec], workers: int, threads: int, address: str | None, view: ProgressView
 ) -> tuple[list[RunResult], bool]:
     """Each run's result, in ``specs`` order, and whether the sweep was interrupted."""
     ray: Any = require("ray", "study", "--backend ray")
@@ -38,7 +38,7 @@ def run_ray(
         ray.init(**options, logging_level="WARNING")
     task = ray.remote(num_cpus=1)(execute)
     try:
-        refs = {task.remote(spec, torch_threads, None, os.getcwd()): spec for spec in specs}
+        refs = {task.remote(spec, threads, None, os.getcwd()): spec for spec in specs}
         results: dict[str, RunResult] = {}
         pending = list(refs)
         interrupted = False

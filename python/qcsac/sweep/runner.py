@@ -1,8 +1,8 @@
 """The run function both backends call: one training run as a ``python -m qcsac.train`` child.
 
 :func:`execute` reads the run folder to decide how to start (skip a finished run, resume
-an unfinished one, start a new one), runs train with ``OMP_NUM_THREADS`` and
-``MKL_NUM_THREADS`` set to ``torch_threads`` and its output appended to the folder's
+an unfinished one, start a new one), runs train with ``--threads`` torch threads (and
+``OMP_NUM_THREADS`` and ``MKL_NUM_THREADS`` set to it) and its output appended to the folder's
 ``train.log``, and returns a :class:`RunResult`. The child has its own session, so a
 Ctrl-C at the terminal reaches only the sweep, which stops each child once with SIGTERM:
 train then writes a checkpoint and exits, and the next sweep resumes it. A second
@@ -48,8 +48,9 @@ class RunResult:
     """For a broken run: the last lines of its log."""
 
 
-def command(spec: RunSpec, began_as: rundir.Begin) -> list[str]:
-    """The train command line that starts or resumes ``spec`` from a folder in state ``began_as``."""
+def command(spec: RunSpec, began_as: rundir.Begin, threads: int = 1) -> list[str]:
+    """The train command line that starts or resumes ``spec`` from a folder in state ``began_as``,
+    on ``threads`` torch threads (train's default, 1, goes unsaid)."""
     where = ["--resume", str(spec.out)] if began_as == "unfinished" else ["--out", str(spec.out), "--force"]
     # --force only replaces the files of a run that never reached a checkpoint (nothing to resume).
     return [
@@ -57,6 +58,7 @@ def command(spec: RunSpec, began_as: rundir.Begin) -> list[str]:
         "-m",
         "qcsac.train",
         *spec.train_flags(),
+        *([] if threads == 1 else ["--threads", str(threads)]),
         *where,
         "--json",
         str(spec.out / run_folder.SUMMARY),
@@ -64,7 +66,7 @@ def command(spec: RunSpec, began_as: rundir.Begin) -> list[str]:
 
 
 def execute(
-    spec: RunSpec, torch_threads: int = 1, stop: Callable[[], bool] | None = None, cwd: str | None = None
+    spec: RunSpec, threads: int = 1, stop: Callable[[], bool] | None = None, cwd: str | None = None
 ) -> RunResult:
     """Runs ``spec`` to its target and says how it ended. ``stop``: polled while the child
     runs; once true the child is stopped (a checkpoint is written). ``cwd``: the child's
@@ -87,9 +89,8 @@ def execute(
     if stop is not None and stop():
         return RunResult(spec.name, None, "pending")
     spec.out.mkdir(parents=True, exist_ok=True)
-    argv = command(spec, began_as)
-    threads = str(torch_threads)
-    env = {**os.environ, "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads}
+    argv = command(spec, began_as, threads)
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
     start = time.perf_counter()
     with (spec.out / run_folder.LOG).open("a") as log:
         log.write(f"# qcsac.sweep {time.strftime('%Y-%m-%dT%H:%M:%S')} {began_as} run: {shlex.join(argv)}\n")

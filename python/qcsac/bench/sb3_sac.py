@@ -1,15 +1,16 @@
-"""``python -m qcsac.learn.sb3_sac``: Stable-Baselines3's SAC at qcsac's SAC settings, for
+"""``python -m qcsac.bench.sb3_sac``: Stable-Baselines3's SAC at qcsac's SAC settings, for
 checking that our SAC is not the weaker one (docs/learners.md).
 
-The same budget in episodes, network widths (two hidden layers per actor and critic),
-batch 256, one gradient step per env step after 256 env steps, uniform replay of 300,000
-transitions (qcsac's ``--no-fer``), Adam at 3e-4, γ = 0.99, τ = 0.005, automatic entropy
-with α₀ = 1 and target −2, one env, and the same fixed observation scale
-(``qcsac.envs.sb3.ScaledObservation``, inside the saved model). Writes ``model.zip``
-(which ``qcsac.evaluate`` scores like a qcsac run) and ``metrics.csv`` (one row per
-episode: episode, env_steps, return, length, outcome, wall_s) into ``--out``.
+The same budget in episodes, network widths (two hidden layers per actor and critic) and
+the SAC hyperparameters of ``qcsac.train --method sac --no-fer``, read from its
+``TrainSettings``: batch size, learning starts, uniform replay of ``buffer_size``
+transitions, Adam's learning rate, γ, τ, automatic entropy from ``initial_alpha`` to
+``target_entropy``; one gradient step per env step, one env, and the same fixed
+observation scale (``qcsac.envs.sb3.ScaledObservation``, inside the saved model). Writes
+``model.zip`` (which ``qcsac.evaluate`` scores like a qcsac run) and ``metrics.csv`` (one
+row per episode: episode, env_steps, return, length, outcome, wall_s) into ``--out``.
 
-    python -m qcsac.learn.sb3_sac --episodes 1000 --seed 0 --hidden 128 --out runs/sb3-sac-s0
+    python -m qcsac.bench.sb3_sac --episodes 1000 --seed 0 --hidden 128 --out runs/sb3-sac-s0
     python -m qcsac.train --method sac --no-fer --hidden 128 --seed 0 --episodes 1000 --out runs/sac-nofer-s0
 """
 
@@ -24,8 +25,9 @@ from typing import Any
 from qcsac._cli import Parser, UsageError, run
 from qcsac._io import write_json
 from qcsac.extras import require
+from qcsac.learn.settings import TrainSettings
 
-PROG = "python -m qcsac.learn.sb3_sac"
+PROG = "python -m qcsac.bench.sb3_sac"
 
 
 def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) -> dict[str, Any]:
@@ -37,25 +39,26 @@ def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) ->
 
     from qcsac.envs.sb3 import BatchVecEnv, ScaledObservation
 
+    sac = TrainSettings(method="sac", fer=False, seed=seed, episodes=episodes, hidden=hidden)
     torch.set_num_threads(threads)
     out.mkdir(parents=True, exist_ok=False)
-    env = BatchVecEnv(1, seed=seed, threads=1)
+    env = BatchVecEnv(sac.num_envs, seed=seed, threads=1)
     model = SAC(
         "MlpPolicy",
         env,
-        learning_rate=3e-4,
-        buffer_size=300_000,
-        learning_starts=256,
-        batch_size=256,
-        tau=0.005,
-        gamma=0.99,
+        learning_rate=sac.lr,
+        buffer_size=sac.buffer_size,
+        learning_starts=sac.learning_starts,
+        batch_size=sac.batch_size,
+        tau=sac.tau,
+        gamma=sac.gamma,
         train_freq=1,
         gradient_steps=1,
-        ent_coef="auto_1.0",
-        target_entropy=-2.0,
+        ent_coef=f"auto_{sac.initial_alpha}",
+        target_entropy=sac.target_entropy,
         policy_kwargs={"net_arch": [hidden, hidden], "features_extractor_class": ScaledObservation},
         seed=seed,
-        device="cpu",
+        device=sac.device,
     )
     start = time.perf_counter()
     with (out / "metrics.csv").open("w", newline="") as f:
@@ -77,7 +80,7 @@ def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) ->
                 return self.done < episodes
 
         callback = Episodes()
-        model.learn(total_timesteps=episodes * 600, callback=callback)
+        model.learn(total_timesteps=episodes * sac.longest_episode, callback=callback)
     model.save(out / "model.zip")
     return {
         "episodes": callback.done,

@@ -1,4 +1,4 @@
-"""``python -m qcsac.learn.footprint``: peak memory and checkpoint size of a long run,
+"""``python -m qcsac.bench.footprint``: peak memory and checkpoint size of a long run,
 measured on a synthetic fill instead of hours of training.
 
 The fill is what a QC-SAC run holds after ``--steps`` env steps: a full replay buffer and
@@ -9,20 +9,22 @@ prints one JSON line: peak RSS, checkpoint size and the rows held.
 
 from __future__ import annotations
 
-import argparse
 import json
 import resource
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from qcsac._cli import Parser, run
 from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
 
+PROG = "python -m qcsac.bench.footprint"
 OBS, ACT = 98, 2
 
 
@@ -77,17 +79,23 @@ def _peak_rss_mb() -> float:
     return round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10, 1)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
-    parser = argparse.ArgumentParser(prog="python -m qcsac.learn.footprint", description=__doc__.split("\n\n")[0])
+def _main(argv: list[str] | None = None) -> int:
+    parser = Parser(prog=PROG, description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=400_000, help="env steps of the run (default: 400000)")
     parser.add_argument("--demo-rows", type=int, default=60_000, help="loaded demonstration rows (default: 60000)")
     parser.add_argument("--episode-length", type=int, default=300, help="steps per episode (default: 300)")
     args = parser.parse_args(argv)
+    if args.steps < 0 or args.demo_rows < 0 or args.episode_length < 1:
+        parser.error("--steps and --demo-rows must be at least 0, --episode-length at least 1")
     torch.set_num_threads(1)
     print(json.dumps(measure(args.steps, args.demo_rows, args.episode_length)))
     return 0
 
 
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: one-line errors (exit 2), Ctrl-C 130."""
+    return run(_main, argv, PROG)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main())
