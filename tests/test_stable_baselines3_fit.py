@@ -129,3 +129,22 @@ def test_scaled_observation_is_the_benchmarks_scale() -> None:
     extractor = ScaledObservation(venv.observation_space)
     obs = torch.as_tensor(venv.reset())
     torch.testing.assert_close(extractor(obs), obs / torch.as_tensor(observation_scale(98)))
+
+
+def test_the_sb3_baseline_runs_at_train_sacs_settings(tmp_path: Path) -> None:
+    # python -m qcsac.bench.sb3_sac: SB3's SAC with the values qcsac.train --method sac
+    # --no-fer trains with (TrainSettings'), its model scored like a run, its metrics per episode.
+    from qcsac.bench import sb3_sac
+    from qcsac.learn.settings import TrainSettings
+
+    out = tmp_path / "sb3"
+    assert sb3_sac.main(["--episodes", "1", "--hidden", "8", "--out", str(out)]) == 0
+    model = sb3.SAC.load(out / "model.zip", device="cpu")
+    ours = TrainSettings(method="sac", fer=False, hidden=8, episodes=1)
+    assert (model.learning_rate, model.buffer_size, model.learning_starts, model.batch_size) == (
+        ours.lr, ours.buffer_size, ours.learning_starts, ours.batch_size
+    )  # fmt: skip
+    assert (model.tau, model.gamma, model.target_entropy) == (ours.tau, ours.gamma, ours.target_entropy)
+    assert model.ent_coef == f"auto_{ours.initial_alpha}" and model.policy.net_arch == [8, 8]
+    assert (out / "metrics.csv").read_text().count("\n") == 2
+    assert sb3_sac.main(["--episodes", "1", "--out", str(out)]) == 2  # never written over

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shlex
 import shutil
 import signal
 import subprocess
@@ -182,6 +183,15 @@ def test_dry_run_lists_states_and_commands(tmp_path: Path, capsys: pytest.Captur
     line = capsys.readouterr().out.strip()
     assert line.startswith("sac-s4  new  ") and f"--out {tmp_path / 'sac-s4'} --force" in line
     assert not (tmp_path / "sac-s4").exists()
+
+
+def test_threads_are_each_runs_torch_threads(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # --threads K reaches train as its own --threads K (train's default 1 goes unsaid).
+    assert sweep_main(["--root", str(tmp_path), "--methods", "sac", "--threads", "3", "--dry-run"]) == 0
+    line = capsys.readouterr().out.split("  ", 2)[2]
+    assert vars(train_parser().parse_args(shlex.split(line)[3:]))["threads"] == 3
+    assert sweep_main(["--root", str(tmp_path), "--methods", "sac", "--dry-run"]) == 0
+    assert "--threads" not in capsys.readouterr().out
 
 
 # Run folders and the progress view ------------------------------------------------------
