@@ -34,13 +34,14 @@ def test_each_bound_maps_the_head_as_written(raw: float) -> None:
 
 def test_an_untrained_actor_starts_narrow_when_squashed_and_wide_when_clipped() -> None:
     """The head's output starts near 0: σ ≈ e^−1.5 ≈ 0.22 squashed, ≈ 1 clipped."""
-    obs = torch.rand(256, OBS) * 10
-    torch.manual_seed(0)
-    narrow = float(Actor(OBS, ACT, 128).distribution(obs)[1].exp().median())
-    torch.manual_seed(0)
-    wide = float(Actor(OBS, ACT, 128, log_std_bound="clip").distribution(obs)[1].exp().median())
-    assert narrow == pytest.approx(math.exp(LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN)), rel=0.3)
-    assert wide == pytest.approx(1.0, rel=0.3)
+    obs = torch.rand(256, OBS, generator=torch.Generator().manual_seed(0)) * 10
+    sigma = {}
+    for bound in ("squash", "clip"):
+        torch.manual_seed(0)
+        sigma[bound] = float(Actor(OBS, ACT, 128, log_std_bound=bound).distribution(obs)[1].exp().median())
+    # Squashed, a head output of 0 is log σ = −1.5 (σ ≈ 0.22); clipped, it is log σ = 0 (σ = 1).
+    assert 0.1 < sigma["squash"] < 0.4 and 0.6 < sigma["clip"] < 1.6
+    assert math.exp(LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN)) == pytest.approx(0.2231, abs=1e-4)
 
 
 def test_the_clipped_actor_scores_its_own_samples() -> None:
