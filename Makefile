@@ -37,7 +37,7 @@ run: install
 	else \
 		$(BIN)/python -m qcsac.train --method qcsac --ablation full --seed 0 --threads 1 --out $(MAIN_RUN) --json $(MAIN_RUN).json; \
 	fi
-	$(BIN)/python -m qcsac.evaluate $(MAIN_RUN) --episodes 500 --eval-seed 0 --json $(MAIN_RUN)-eval.json
+	$(BIN)/python -m qcsac.evaluate $(MAIN_RUN) --episodes 500 --seed 0 --json $(MAIN_RUN)-eval.json
 
 lint: install
 	cargo fmt --all --check

@@ -166,41 +166,29 @@ def test_every_commands_main_returns_2_with_one_line_for_a_bad_flag_value(
 
 
 @pytest.mark.parametrize(
-    ("module", "argv"),
-    [
-        ("qcsac.evaluate", ["nowhere"]),
-        ("qcsac.oracle.__main__", []),
-        ("qcsac.oracle.audit", []),
-        ("qcsac.study.__main__", ["{tmp}"]),
-        ("qcsac.render", ["--test-episode", "0"]),
-    ],
+    "module", ["qcsac.evaluate", "qcsac.oracle.__main__", "qcsac.oracle.audit", "qcsac.study.__main__", "qcsac.render"]
 )
-def test_the_evaluation_seed_is_eval_seed_everywhere(
-    module: str, argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_the_evaluation_seed_is_seed_everywhere(module: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """SPEC §9's ``qcsac.evaluate CHECKPOINT --episodes 500 --seed S``: every command that
+    picks evaluate's test set spells it the same way, and no other way."""
     command = importlib.import_module(module)
     assert command.main(["--help"]) == 0
-    assert "--eval-seed" in capsys.readouterr().out
-    if module != "qcsac.render":  # render's --seed seeds its episodes
-        args = [a.replace("{tmp}", str(tmp_path)) for a in argv]
-        assert command.main([*args, "--seed", "1"]) == 2
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1 and "unrecognized arguments: --seed 1" in err, err
+    text = capsys.readouterr().out
+    assert "--seed" in text and "--eval-seed" not in text
+    assert "evaluation seed" in " ".join(text.split())
 
 
-def test_render_seed_seeds_the_episode_and_eval_seed_picks_the_test_episode(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_render_shows_the_test_episodes_evaluate_scores(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from qcsac.scoring import evaluation_scenarios
 
     out, summary = str(tmp_path / "t.gif"), tmp_path / "t.json"
-    args = ["--policy", "zero", "--test-episode", "2", "--out", out, "--json", str(summary)]
-    assert render.main([*args, "--eval-seed", "1", "--seed", "5"]) == 0
+    args = ["--policy", "zero", "--out", out, "--json", str(summary)]
+    assert render.main([*args, "--seed", "1", "--test-episode", "2"]) == 0
     shown = json.loads(summary.read_text())
-    assert shown["eval_seed"] == 1 and shown["test_episode"] == 2
+    assert shown["seed"] == 1 and shown["test_episode"] == 2
     assert shown["scenario"] == json.loads(json.dumps(evaluation_scenarios(3, 1, threads=1)[-1]))
-    assert render.main([*args, "--seed", "5"]) == 0
-    assert json.loads(summary.read_text())["scenario"] == json.loads(json.dumps(evaluation_scenarios(3, 0)[-1]))
+    assert render.main(args) == 0  # defaults: evaluation seed 0, test episode 0
+    assert json.loads(summary.read_text())["scenario"] == json.loads(json.dumps(evaluation_scenarios(1, 0)[0]))
     capsys.readouterr()
-    assert render.main(["--eval-seed", "1", "--out", out]) == 2
-    assert "--eval-seed picks the test set of --test-episode" in capsys.readouterr().err
+    assert render.main([*args, "--scenario", '{"kick_impulse": 0}', "--test-episode", "3"]) == 2
+    assert "--scenario pins a scenario of your own" in capsys.readouterr().err

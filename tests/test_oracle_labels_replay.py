@@ -145,7 +145,7 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
         "qcsac.oracle",
         "--episodes",
         "3",
-        "--eval-seed",
+        "--seed",
         "0",
         "--cem-candidates",
         "4",
@@ -164,7 +164,7 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
     policy = POLICY
     out = tmp_path / "eval.json"
     evaluate = ["-m", "qcsac.evaluate", str(policy), "--episodes", "3"]
-    r = run(*evaluate, "--eval-seed", "0", "--oracle", str(tmp_path / "l.json"), "--json", str(out))
+    r = run(*evaluate, "--seed", "0", "--oracle", str(tmp_path / "l.json"), "--json", str(out))
     assert r.returncode == 0, r.stderr
     e = json.loads(out.read_text())
     assert e["oracle"]["avoidable"] == s["avoidable"]
@@ -175,19 +175,19 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
     assert e["policy_sha256"] == hashlib.sha256((policy / "policy.pt").read_bytes()).hexdigest()
     assert e["scenario_settings"]["scenario"] == default_config()["scenario"]
     # Labels that cover more episodes serve the first ones.
-    r = run(*evaluate[:-1], "2", "--eval-seed", "0", "--oracle", str(tmp_path / "l.json"), "--json", str(out))
+    r = run(*evaluate[:-1], "2", "--seed", "0", "--oracle", str(tmp_path / "l.json"), "--json", str(out))
     assert r.returncode == 0, r.stderr
     assert json.loads(out.read_text())["oracle"]["avoidable"] == sum(s_["avoidable"] for s_ in _labels(tmp_path)[:2])
     # Labels of another seed, of too few episodes, or of another simulator are refused in one line.
     for args, words in (
-        (("--eval-seed", "1"), "do not cover"),
+        (("--seed", "1"), "do not cover"),
         (("--episodes", "4"), "do not cover"),
         (("--config", '{"road": {"friction": 0.6}}'), "another simulator"),
     ):
         r = run(*evaluate, *args, "--oracle", str(tmp_path / "l.json"))
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
     # Without labels, evaluate says so in one line and scores all the same.
-    r = run(*evaluate, "--eval-seed", "7", "--json", str(out))
+    r = run(*evaluate, "--seed", "7", "--json", str(out))
     assert r.returncode == 0 and "oracle: no labels" in r.stderr and "oracle" not in json.loads(out.read_text())
 
 
@@ -228,7 +228,7 @@ def test_evaluate_videos_show_the_evaluated_episodes(tmp_path: Path) -> None:
     r = _run(
         {},
         *evaluate,
-        "--eval-seed",
+        "--seed",
         "0",
         "--no-oracle",
         "--video-episodes",

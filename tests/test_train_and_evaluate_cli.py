@@ -126,7 +126,7 @@ def test_evaluate_cli_writes_the_table_row(demo_file: Path, tmp_path: Path, caps
     out = tmp_path / "run"
     assert train_main(["--method", "bc", "--episodes", "2", "--demos", str(demo_file), "--out", str(out), *TINY]) == 0
     summary = tmp_path / "eval.json"
-    assert evaluate_main([str(out), "--episodes", "20", "--eval-seed", "3", "--json", str(summary)]) == 0
+    assert evaluate_main([str(out), "--episodes", "20", "--seed", "3", "--json", str(summary)]) == 0
     result = json.loads(summary.read_text())
     assert {"episodes", "success", "fail", "success_rate", "outcomes"} <= set(result)
     assert len(result["episode_outcomes"]) == result["episodes"]
@@ -134,7 +134,7 @@ def test_evaluate_cli_writes_the_table_row(demo_file: Path, tmp_path: Path, caps
     assert sum(result["outcomes"].values()) == 20
     assert "success rate" in capsys.readouterr().out
     # The same seed gives the same row; evaluation never touches training's scenarios.
-    assert evaluate_main([str(out), "--episodes", "20", "--eval-seed", "3", "--json", str(summary)]) == 0
+    assert evaluate_main([str(out), "--episodes", "20", "--seed", "3", "--json", str(summary)]) == 0
     assert json.loads(summary.read_text()) == result
 
 

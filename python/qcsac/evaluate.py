@@ -1,4 +1,4 @@
-"""``python -m qcsac.evaluate CHECKPOINT --episodes 500 --eval-seed S``: the paper's Table I row.
+"""``python -m qcsac.evaluate CHECKPOINT --episodes 500 --seed S``: the paper's Table I row.
 
 Deterministic (mean) actions on random test scenarios whose seeds are disjoint from
 training's; prints success rate, successes and failures, and each failure outcome.
@@ -76,7 +76,9 @@ def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt, checkpoint.pt or an SB3 model zip")
     parser.add_argument("--episodes", type=int, default=500, help="test episodes (default: 500)")
-    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed: which test set (default: 0)")
+    parser.add_argument(
+        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed: which test set (default: 0)"
+    )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument(
         "--oracle",
@@ -111,7 +113,7 @@ def _main(argv: list[str] | None = None) -> int:
     if "oracle" not in summary and not args.no_oracle:
         print(
             f"oracle: no labels of these {args.episodes} scenarios (evaluation seed {args.eval_seed}, this config); "
-            f"python -m qcsac.oracle --episodes {args.episodes} --eval-seed {args.eval_seed} makes them",
+            f"python -m qcsac.oracle --episodes {args.episodes} --seed {args.eval_seed} makes them",
             file=sys.stderr,
         )
     failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]

@@ -6,13 +6,12 @@
 
 ``--policy`` is a run directory, ``policy.pt``, ``checkpoint.pt`` or Stable-Baselines3
 ``.zip`` (anything ``qcsac.load_policy`` reads), or ``zero``, ``random`` or
-``demonstrator``. Episode e of ``--seed`` s is the first episode of env e of
-``BatchSim(n, seed=s)``: a training-style seed, not ``qcsac.evaluate``'s test set.
-``--test-episode K`` plays evaluate's test episode K of ``--eval-seed`` (default 0)
-instead (its scenario pinned, so a deterministic policy drives it as evaluate scored it;
-``--seed`` still seeds the random driver).
-``--out`` writes episode 0 to one .gif or .mp4 file;
-``--out-dir`` writes ``--episodes`` files named by index and outcome
+``demonstrator``. The episodes are ``qcsac.evaluate``'s: ``--seed S`` is the evaluation
+seed, as evaluate's, and ``--test-episode K`` (default 0) the first test episode shown,
+its scenario pinned, so a deterministic policy drives it as evaluate scored it (the
+random driver's actions are seeded by S too). ``--scenario`` pins a scenario of your own
+instead. ``--out`` writes test episode K to one .gif or .mp4 file; ``--out-dir`` writes
+``--episodes`` files, test episodes K, K + 1, …, named by index and outcome
 (``qcsac.recording.record_episodes``). MP4 needs ``pip install 'qcsac[video]'``.
 """
 
@@ -54,21 +53,14 @@ def parse_args(argv: list[str] | None = None) -> Any:
         "--seed",
         type=int,
         default=0,
-        help="episode seed: scenarios and random actions (default 0)",
+        help="evaluation seed, as qcsac.evaluate's: whose test episodes are shown, and the random driver's (default 0)",
     )
     parser.add_argument(
         "--test-episode",
         type=int,
-        default=None,
+        default=0,
         metavar="K",
-        help="play qcsac.evaluate's test episode K of --eval-seed (with --out)",
-    )
-    parser.add_argument(
-        "--eval-seed",
-        type=int,
-        default=None,
-        metavar="S",
-        help="with --test-episode: the evaluation seed of the test set, as qcsac.evaluate's (default 0)",
+        help="the first of qcsac.evaluate's test episodes shown (default 0)",
     )
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--out", type=Path, help="one episode to this .gif or .mp4 (default runs/episode.gif)")
@@ -94,17 +86,10 @@ def parse_args(argv: list[str] | None = None) -> Any:
         if args.episodes > 1:
             parser.error(f"--episodes {args.episodes} needs --out-dir (--out writes one episode)")
         args.out = Path("runs/episode.gif")
-    if args.eval_seed is not None and args.test_episode is None:
-        parser.error("--eval-seed picks the test set of --test-episode; without it, --seed seeds the episodes")
-    if args.test_episode is not None:
-        if args.eval_seed is None:
-            args.eval_seed = 0
-        if args.test_episode < 0:
-            parser.error(f"--test-episode must be at least 0, got {args.test_episode}")
-        if args.scenario is not None or args.out_dir is not None:
-            parser.error(
-                "--test-episode pins its own scenario and writes one episode: not with --scenario or --out-dir"
-            )
+    if args.test_episode < 0:
+        parser.error(f"--test-episode must be at least 0, got {args.test_episode}")
+    if args.scenario is not None and args.test_episode != 0:
+        parser.error("--scenario pins a scenario of your own: --test-episode picks one of evaluate's instead")
     return args
 
 
@@ -116,34 +101,36 @@ def _main(argv: list[str] | None = None) -> int:
     view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
     policy = policy_from(args.policy, args.seed, args.config)
     title = Path(args.policy).name if Path(args.policy).exists() else args.policy
-    if args.test_episode is not None:
+    count = 1 if args.out is not None else args.episodes
+    if args.scenario is None:
         from qcsac.scoring import evaluation_scenarios
 
-        args.scenario = evaluation_scenarios(args.test_episode + 1, args.eval_seed, args.config, threads=1)[-1]
-        title = f"{title}  test {args.test_episode}"
+        shown = evaluation_scenarios(args.test_episode + count, args.seed, args.config, threads=1)[args.test_episode :]
+        title = f"{title}  test {args.test_episode}" if count == 1 else title
+    else:
+        shown = [args.scenario] * count
     if args.out is not None:
         episode = record_episode(
             policy,
             args.out,
             seed=args.seed,
             config=args.config,
-            scenario=args.scenario,
+            scenario=shown[0],
             view=view,
             sheet=args.sheet,
-            title=title if args.test_episode is not None else "",
+            title=title,
         )
         print(f"{args.policy}: {episode.outcome} after {episode.steps} steps, return {episode.episode_return:.1f}")
         print(f"  -> {episode.path}" + (f", {args.sheet}" if args.sheet else ""))
         summary: Any = asdict(episode)
     else:
-        scenarios = None if args.scenario is None else [args.scenario] * args.episodes
         paths = record_episodes(
             policy,
             args.out_dir,
             seed=args.seed,
             episodes=args.episodes,
             config=args.config,
-            scenarios=scenarios,
+            scenarios=shown,
             fmt=args.format,
             view=view,
             contact_sheets=args.sheets,
@@ -152,8 +139,9 @@ def _main(argv: list[str] | None = None) -> int:
         for path in paths:
             print(path)
         summary = {"videos": [str(p) for p in paths]}
-    if args.test_episode is not None:
-        summary |= {"test_episode": args.test_episode, "eval_seed": args.eval_seed, "scenario": args.scenario}
+    if args.scenario is None:
+        summary |= {"test_episode": args.test_episode, "seed": args.seed}
+        summary |= {"scenario": shown[0]} if count == 1 else {"scenarios": shown}
     if args.json is not None:
         write_json(args.json, summary)
     return 0

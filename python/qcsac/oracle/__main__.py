@@ -1,6 +1,6 @@
-"""``python -m qcsac.oracle --episodes 500 --eval-seed 0 --json PATH``: which test scenarios are avoidable.
+"""``python -m qcsac.oracle --episodes 500 --seed 0 --json PATH``: which test scenarios are avoidable.
 
-Labels test episodes 0 … N − 1 of ``qcsac.evaluate --eval-seed S`` (the same scenarios, by
+Labels test episodes 0 … N − 1 of ``qcsac.evaluate --seed S`` (the same scenarios, by
 construction) avoidable, with the actions that succeed, or not found within the
 stated budget. Labels are cached by (config, seed, count, budget); a cached set is
 reused unless ``--recompute``.
@@ -21,7 +21,9 @@ from qcsac.sim import full_config
 def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.oracle", description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=500, help="test episodes to label (default: 500)")
-    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed, as qcsac.evaluate's (default: 0)")
+    parser.add_argument(
+        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed, as qcsac.evaluate's (default: 0)"
+    )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     parser.add_argument(

@@ -272,7 +272,9 @@ def _main(argv: list[str] | None = None) -> int:
 
     parser = Parser(prog="python -m qcsac.oracle.audit", description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=200, help="avoidable test scenarios to audit (default 200)")
-    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)")
+    parser.add_argument(
+        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)"
+    )
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
     parser.add_argument("--episodes", type=int, default=500, help="labelled test episodes to draw from (default 500)")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")

@@ -1,7 +1,7 @@
 """Avoidability labels of test scenarios: the search (bank, then CEM), the label file,
 its cache, and the replay that proves each ``avoidable`` label.
 
-A label file holds, per test episode k of ``qcsac.evaluate --eval-seed S``, whether it is
+A label file holds, per test episode k of ``qcsac.evaluate --seed S``, whether it is
 ``avoidable`` (with the successful actions, float32 [pedal, steering rate] per step,
 and a digest of the observation at success) or ``not found`` within the budget, plus
 the budget and the config digest (``qcsac.sim.config_digest``: benchmark version and
@@ -206,11 +206,11 @@ def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides
     if labels.seed != seed or len(labels.labels) < episodes:
         raise ValueError(
             f"{path}: labels of seed {labels.seed}, {len(labels.labels)} episodes; "
-            f"they do not cover --episodes {episodes} --eval-seed {seed}"
+            f"they do not cover --episodes {episodes} --seed {seed}"
         )
     cut = labels.first(episodes)
     if [label.scenario for label in cut.labels] != evaluation_scenarios(episodes, seed, overrides):
-        raise ValueError(f"{path}: its labels are for other scenarios than --episodes {episodes} --eval-seed {seed}")
+        raise ValueError(f"{path}: its labels are for other scenarios than --episodes {episodes} --seed {seed}")
     return cut
 
 
@@ -368,7 +368,7 @@ def label_test_scenarios(
     say: Progress | None = None,
     use_cache: bool = True,
 ) -> tuple[Labels, Path]:
-    """The labels of ``qcsac.evaluate --episodes N --eval-seed S``'s scenarios, from the cache or
+    """The labels of ``qcsac.evaluate --episodes N --seed S``'s scenarios, from the cache or
     computed and cached."""
     settings = cem_settings or cem.CemSettings()
     path = cache_path(full_config(overrides), seed, episodes, settings)

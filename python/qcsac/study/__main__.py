@@ -120,7 +120,9 @@ def _main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="only the runs with these settings (hidden=256 precision=bf16)",
     )
-    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the test scenarios (default: 0)")
+    parser.add_argument(
+        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed of the test scenarios (default: 0)"
+    )
     parser.add_argument(
         "--episodes",
         type=int,
