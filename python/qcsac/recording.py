@@ -28,7 +28,7 @@ from PIL import Image
 
 from qcsac.drivers import EpisodicPolicy
 from qcsac.extras import require
-from qcsac.sim import OUTCOME_LABELS, BatchSim, Outcome, Policy
+from qcsac.sim import OUTCOME_LABELS, BatchSim, FirstEpisodes, Outcome, Policy
 from qcsac.topdown import RENDER_FPS, FrameArray, Hud, View, contact_sheet, draw_scene
 
 VideoFormat = Literal["mp4", "gif"]
@@ -107,33 +107,33 @@ def play_episodes(
         trace.huds.append(
             Hud.from_vehicle(_row(vehicles, i), step=0, title=name(i), episode_return=0.0, observation=obs[i])
         )
-    running = np.ones(episodes, dtype=bool)
-    steps = 0
-    while running.any():
-        actions = np.asarray(policy(obs), dtype=np.float32)
+
+    def act(observations: NDArray[np.float32], _: int) -> NDArray[np.float32]:
+        actions = np.asarray(policy(observations), dtype=np.float32)
         if actions.shape != (episodes, sim.action_size):
             raise ValueError(f"the policy returned actions of shape {actions.shape}, expected {(episodes, 2)}")
-        obs, reward, _, _, info = sim.step(actions)
-        steps += 1
+        return actions
+
+    played = FirstEpisodes(sim, obs, act)
+    for step in played:
         vehicles = sim.vehicle_state(last_step=True)
-        for row in np.flatnonzero(running).tolist():
+        for row in np.flatnonzero(step.running).tolist():
             trace = traces[row]
-            trace.episode_return += float(reward[row])
-            trace.outcome = OUTCOME_LABELS[int(info["outcome"][row])]
+            trace.episode_return = float(played.returns[row])
+            trace.outcome = OUTCOME_LABELS[int(step.info["outcome"][row])]
             trace.scenes.append(sim.scene(row, last_step=True))
             trace.huds.append(
                 Hud.from_vehicle(
                     _row(vehicles, row),
-                    step=steps,
-                    action=actions[row],
+                    step=step.t + 1,
+                    action=step.actions[row],
                     outcome=trace.outcome,
                     title=name(row),
                     episode_return=trace.episode_return,
-                    reward_terms=info["reward_terms"][row],
-                    observation=info["final_obs"][row],
+                    reward_terms=step.info["reward_terms"][row],
+                    observation=step.info["final_obs"][row],
                 )
             )
-        running &= info["outcome"] == int(Outcome.RUNNING)
     return traces
 
 

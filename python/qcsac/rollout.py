@@ -14,14 +14,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from qcsac._io import write_json
 from qcsac.drivers import POLICY_NAMES, named_policy
 from qcsac.recording import record_episode
-from qcsac.sim import BatchSim, Outcome, Policy
-
-_ENDINGS = [o for o in sorted(Outcome) if o != Outcome.RUNNING]
+from qcsac.sim import ENDINGS, BatchSim, FirstEpisodes, Outcome, Policy
 
 
 @dataclass
@@ -38,32 +34,23 @@ class Table:
 def run_policy(policy: Policy, episodes: int, seed: int, config: dict[str, Any] | None = None) -> Table:
     """Plays ``episodes`` episodes of ``policy``, one per env, until each has ended once."""
     sim = BatchSim(episodes, seed=seed, config=config)
-    obs = sim.reset(seed=seed)
-    outcome = np.zeros(episodes, dtype=np.int8)
-    returns = np.zeros(episodes)
-    lengths = np.zeros(episodes, dtype=np.int64)
-    while (outcome == Outcome.RUNNING).any():
-        running = outcome == Outcome.RUNNING
-        obs, reward, _, _, info = sim.step(policy(obs))
-        returns[running] += reward[running]
-        lengths[running] += 1
-        outcome[running] = info["outcome"][running]
-    counts = {o.label: int((outcome == o).sum()) for o in _ENDINGS}
+    played = FirstEpisodes(sim, sim.reset(seed=seed), lambda obs, _: policy(obs)).play()
+    counts = {o.label: int((played.outcome == o).sum()) for o in ENDINGS}
     return Table(
         episodes=episodes,
-        steps=int(lengths.sum()),
+        steps=int(played.steps.sum()),
         success_rate=counts[Outcome.SUCCESS.label] / episodes,
-        mean_return=float(returns.mean()),
+        mean_return=float(played.returns.mean()),
         outcomes=counts,
     )
 
 
 def format_tables(tables: dict[str, Table]) -> str:
     """The tables as aligned text, one row per driver."""
-    columns = ["episodes", *(o.label for o in _ENDINGS), "success_rate", "mean_return", "mean_steps"]
+    columns = ["episodes", *(o.label for o in ENDINGS), "success_rate", "mean_return", "mean_steps"]
     rows = [["driver", *columns]]
     for name, t in tables.items():
-        counts = [str(t.outcomes[o.label]) for o in _ENDINGS]
+        counts = [str(t.outcomes[o.label]) for o in ENDINGS]
         rows.append(
             [
                 name,

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from qcsac._io import file_digest
 from qcsac._version import __version__
 from qcsac.run_folder import policy_path
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, Policy, config_digest, full_config
+from qcsac.sim import BENCHMARK_VERSION, BatchSim, FirstEpisodes, Outcome, Policy, config_digest, full_config
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
@@ -63,16 +63,8 @@ def play_episodes(
 ) -> tuple[list[Outcome], NDArray[np.float64]]:
     """The outcome and the undiscounted return of the first episode of envs 0 … episodes − 1
     of ``sim_seed``."""
-    sim, obs = evaluation_batch(episodes, sim_seed, config, threads)
-    result = np.zeros(episodes, dtype=np.int8)
-    returns = np.zeros(episodes, dtype=np.float64)
-    while (result == 0).any():
-        obs, reward, _, _, info = sim.step(np.asarray(policy(obs), dtype=np.float32))
-        running = result == 0
-        returns[running] += reward[running]
-        ended = (info["outcome"] != 0) & running
-        result[ended] = info["outcome"][ended]
-    return [Outcome(int(o)) for o in result], returns
+    played = FirstEpisodes(*evaluation_batch(episodes, sim_seed, config, threads), lambda obs, _: policy(obs)).play()
+    return [Outcome(int(o)) for o in played.outcome], played.returns
 
 
 def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = None) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""The Rust-backed simulator (docs/benchmark.md, interfaces): ``BatchSim``, its outcome codes and defaults.
+"""The Rust-backed simulator (docs/benchmark.md, interfaces): ``BatchSim``, its outcome codes and
+defaults, and :class:`FirstEpisodes`, the one loop that plays each env's first episode.
 
 Everything numeric about the benchmark lives in the Rust crate ``vehicle_sim``; this
 module only names it for Python. ``default_config()`` is read from Rust, so no
@@ -10,7 +11,8 @@ from __future__ import annotations
 import enum
 import hashlib
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -29,10 +31,18 @@ from qcsac._sim import REWARD_TERMS as _REWARD_TERMS
 __all__ = [
     "ACTION_SIZE",
     "BENCHMARK_VERSION",
+    "ENDINGS",
+    "ENDING_LABELS",
+    "FAILURES",
+    "FAILURE_LABELS",
+    "OBSERVATION_SIZE",
     "OUTCOME_LABELS",
     "REWARD_TERMS",
+    "Act",
     "BatchSim",
     "BatchSnapshot",
+    "FirstEpisodeStep",
+    "FirstEpisodes",
     "Obs",
     "Outcome",
     "Policy",
@@ -66,6 +76,11 @@ class Obs(enum.IntEnum):
     RAYS = 8
 
 
+OBSERVATION_SIZE: int = len(OBSERVATION_FIELDS) + int(BatchSim.default_config()["sensor"]["num_rays"])
+"""Entries of an observation under the default config: the vehicle state, then one distance
+per ray (``sensor.num_rays`` is a setting: a batch's own size is ``BatchSim.observation_size``)."""
+
+
 class Outcome(enum.IntEnum):
     """How an episode stands after a step; the codes are the simulator's ``info["outcome"]``."""
 
@@ -94,6 +109,94 @@ def rate_command(wanted: Any, angle: Any, max_rate: float, gain: float, limit: f
 
 OUTCOME_LABELS: tuple[str, ...] = tuple(o.label for o in sorted(Outcome))
 """``OUTCOME_LABELS[code]``: the label of each outcome code of ``info["outcome"]``."""
+ENDINGS: tuple[Outcome, ...] = tuple(o for o in sorted(Outcome) if o is not Outcome.RUNNING)
+"""The outcomes that end an episode, in code order: what a score counts."""
+FAILURES: tuple[Outcome, ...] = tuple(o for o in ENDINGS if o is not Outcome.SUCCESS)
+"""The endings other than success, in code order: Table I's failure columns."""
+ENDING_LABELS: tuple[str, ...] = tuple(o.label for o in ENDINGS)
+"""The labels of :data:`ENDINGS`."""
+FAILURE_LABELS: tuple[str, ...] = tuple(o.label for o in FAILURES)
+"""The labels of :data:`FAILURES`."""
+
+
+Act = Callable[[NDArray[np.float32], int], Any]
+"""What :class:`FirstEpisodes` steps with: the batch's observations and the step index
+(0 for the first step after the reset) → actions (N, 2), converted to float32."""
+
+
+@dataclass(frozen=True)
+class FirstEpisodeStep:
+    """One step of :class:`FirstEpisodes`, as it is taken."""
+
+    t: int
+    """Its index: 0 for the first step after the reset."""
+    obs: NDArray[np.float32]
+    """(N, obs_size) what the actions were chosen on."""
+    actions: NDArray[np.float32]
+    """(N, 2) what every env was stepped with."""
+    reward: NDArray[np.float32]
+    """(N,) each env's reward."""
+    info: dict[str, Any]
+    """``BatchSim.step``'s info (outcome, final_obs, reward_terms)."""
+    running: NDArray[np.bool_]
+    """(N,) the envs whose first episode this step continued (it was running before it)."""
+    ended: NDArray[np.bool_]
+    """(N,) the envs whose first episode this step ended."""
+
+
+class FirstEpisodes:
+    """Plays the first episode of every env of a just-reset ``sim`` (``obs``: what the
+    reset returned) until each has ended, or for at most ``horizon`` steps; the one loop
+    behind scoring, recording, the rollout table, the demonstrations and the oracle.
+
+    Iterating takes one step per item and yields it (:class:`FirstEpisodeStep`); between
+    items the batch may be asked about the step (``sim.scene(i, last_step=True)``).
+    :meth:`play` takes every step. Every env steps each time, so ``act`` sees the whole
+    batch: an env whose first episode ended drives on in its next one, uncounted. The
+    tallies of the first episodes grow as it goes: ``outcome``, ``steps``, ``returns``
+    (float64 sums of the float32 rewards) and ``final_obs``.
+    """
+
+    def __init__(self, sim: BatchSim, obs: NDArray[np.float32], act: Act, horizon: int | None = None) -> None:
+        """Nothing is stepped before the first item."""
+        n = sim.num_envs
+        self.sim, self.obs, self._act, self.horizon = sim, obs, act, horizon
+        self.t = 0
+        """Steps taken."""
+        self.outcome = np.zeros(n, dtype=np.int8)
+        """(N,) each first episode's outcome code; 0 (running) while it runs, or where the horizon came first."""
+        self.steps = np.zeros(n, dtype=np.int32)
+        """(N,) steps each first episode took (so far)."""
+        self.returns = np.zeros(n, dtype=np.float64)
+        """(N,) each first episode's undiscounted return (so far)."""
+        self.final_obs = np.zeros((n, sim.observation_size), dtype=np.float32)
+        """(N, obs_size) the observation each first episode ended in (zeros while it runs)."""
+
+    @property
+    def running(self) -> NDArray[np.bool_]:
+        """(N,) the envs whose first episode has not ended."""
+        running: NDArray[np.bool_] = self.outcome == Outcome.RUNNING
+        return running
+
+    def __iter__(self) -> Iterator[FirstEpisodeStep]:
+        while self.running.any() and (self.horizon is None or self.t < self.horizon):
+            running, obs = self.running, self.obs
+            actions = np.ascontiguousarray(self._act(obs, self.t), dtype=np.float32)
+            self.obs, reward, _, _, info = self.sim.step(actions)
+            ended = running & (info["outcome"] != Outcome.RUNNING)
+            self.returns[running] += reward[running]
+            self.steps[running] += 1
+            self.outcome[ended] = info["outcome"][ended]
+            self.final_obs[ended] = info["final_obs"][ended]
+            step = FirstEpisodeStep(self.t, obs, actions, reward, info, running, ended)
+            self.t += 1
+            yield step
+
+    def play(self) -> FirstEpisodes:
+        """Takes every step; returns itself, its tallies complete."""
+        for _ in self:
+            pass
+        return self
 
 
 def default_config() -> dict[str, Any]:

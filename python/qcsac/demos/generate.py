@@ -17,7 +17,7 @@ from qcsac._version import __version__
 from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
 from qcsac.demos.demonstrator import Demonstrator, draw_episode
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.sim import OUTCOME_LABELS, BatchSim
+from qcsac.sim import OUTCOME_LABELS, BatchSim, FirstEpisodes
 
 
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
@@ -79,24 +79,14 @@ def _run_wave(
     driver = Demonstrator(settings, sim.config(), n)
     obs = sim.reset(scenarios=scenarios)
     driver.start(np.arange(n), obs, [draw_episode(settings, rng, driver.max_steps) for rng in rngs])
+    # An ended env restarts its pinned scenario at once; only its first run is kept.
+    played = FirstEpisodes(sim, obs, lambda o, _: np.clip(driver.act(o), -1.0, 1.0))
     observations, actions, rewards = [], [], []
-    running = np.ones(n, dtype=bool)
-    lengths = np.zeros(n, dtype=np.int64)
-    outcomes = np.zeros(n, dtype=np.int8)
-    final = np.zeros_like(obs)
-    while running.any():
-        action = np.clip(driver.act(obs), -1.0, 1.0)
-        next_obs, reward, terminated, truncated, info = sim.step(action)
-        observations.append(obs)
-        actions.append(action)
-        rewards.append(reward)
-        # An ended env restarts its pinned scenario at once; only its first run is kept.
-        ended = running & (terminated | truncated)
-        final[ended] = info["final_obs"][ended]
-        outcomes[ended] = info["outcome"][ended]
-        lengths[ended] = len(rewards)
-        running &= ~ended
-        obs = next_obs
+    for step in played:
+        observations.append(step.obs)
+        actions.append(step.actions)
+        rewards.append(step.reward)
+    lengths, outcomes, final = played.steps, played.outcome, played.final_obs
     obs_steps, action_steps, reward_steps = np.stack(observations), np.stack(actions), np.stack(rewards)
     return [
         Episode(

@@ -32,7 +32,7 @@ from qcsac._io import write_atomic
 from qcsac.oracle import cem, manoeuvres
 from qcsac.oracle.replay import progress_score, roll_out
 from qcsac.scoring import evaluation_scenarios
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, config_digest, full_config
+from qcsac.sim import BENCHMARK_VERSION, BatchSim, FirstEpisodes, Outcome, config_digest, full_config
 
 FORMAT = 1
 """Version of the label file format."""
@@ -329,20 +329,15 @@ def replay(
     """
     n = len(labels)
     sim = BatchSim(max(n, 1), seed=0, config=overrides, threads=threads)
-    sim.reset(scenarios=[label.scenario for label in labels] or None)
+    obs = sim.reset(scenarios=[label.scenario for label in labels] or None)
     length = max((len(label.actions) for label in labels if label.actions is not None), default=0)
     plan = np.zeros((length, max(n, 1), 2), dtype=np.float32)
     for i, label in enumerate(labels):
         assert label.actions is not None
         plan[: len(label.actions), i] = label.actions
-    outcome = np.zeros(max(n, 1), dtype=np.int8)
-    steps = np.zeros(max(n, 1), dtype=np.int32)
-    final = np.zeros((max(n, 1), sim.observation_size), dtype=np.float32)
-    for t in range(length):
-        _, _, _, _, info = sim.step(plan[t])
-        ended = (info["outcome"] != 0) & (outcome == 0)
-        outcome[ended], steps[ended], final[ended] = info["outcome"][ended], t + 1, info["final_obs"][ended]
-    return outcome[:n], steps[:n], final[:n]
+    played = FirstEpisodes(sim, obs, lambda _, t: plan[t], horizon=length).play()
+    steps = np.where(played.running, 0, played.steps)  # 0 where the actions ran out first
+    return played.outcome[:n], steps[:n], played.final_obs[:n]
 
 
 def _fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None) -> None:

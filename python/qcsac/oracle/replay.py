@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import BatchSim, Obs, Outcome
+from qcsac.sim import BatchSim, FirstEpisodes, Obs, Outcome
 
 Controller = Callable[[NDArray[np.float32], int], NDArray[np.float32]]
 """(observations (N, 98), step index) -> actions (N, 2) float32."""
@@ -58,29 +58,19 @@ def roll_out(
     n = len(pins)
     sim = BatchSim(n, seed=0, config=config, threads=threads)
     obs = sim.reset(scenarios=list(pins))
-    outcome = np.zeros(n, dtype=np.int8)
-    steps = np.full(n, horizon, dtype=np.int32)
     actions = np.zeros((horizon, n, 2), dtype=np.float32)
     state = sim.vehicle_state()
     x_end, d_end = np.array(state["x"]), obs[:, Obs.CROSS_TRACK].astype(np.float64)
-    final_obs = np.zeros_like(obs)
     rewards = np.zeros((horizon, n), dtype=np.float32)
-    for t in range(horizon):
-        act = np.ascontiguousarray(controller(obs, t), dtype=np.float32)
-        actions[t] = act
-        obs, reward, _, _, info = sim.step(act)
-        ended = (info["outcome"] != 0) & (outcome == 0)
-        running = outcome == 0
-        rewards[t, running] = reward[running]
-        last = sim.vehicle_state(last_step=True)
-        x_end[running] = last["x"][running]
-        d_end[running] = info["final_obs"][running, Obs.CROSS_TRACK]
-        outcome[ended] = info["outcome"][ended]
-        final_obs[ended] = info["final_obs"][ended]
-        steps[ended] = t + 1
-        if not (outcome == 0).any():
-            break
-    return Rollouts(outcome, steps, actions, x_end, d_end, final_obs, rewards)
+    played = FirstEpisodes(sim, obs, controller, horizon)
+    for step in played:
+        running = step.running
+        actions[step.t] = step.actions
+        rewards[step.t, running] = step.reward[running]
+        x_end[running] = sim.vehicle_state(last_step=True)["x"][running]
+        d_end[running] = step.info["final_obs"][running, Obs.CROSS_TRACK]
+    # The horizon came first where the outcome is still 0: those took every step.
+    return Rollouts(played.outcome, played.steps, actions, x_end, d_end, played.final_obs, rewards)
 
 
 def progress_score(r: Rollouts, obstacle_end: NDArray[np.float64]) -> NDArray[np.float64]:
