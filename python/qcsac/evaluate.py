@@ -18,7 +18,7 @@ from qcsac._cli import Parser, UsageError, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy
-from qcsac.scoring import evaluation_scenarios, score, test_sim_seed
+from qcsac.scoring import TEST_EPISODES, evaluation_scenarios, score, test_sim_seed
 from qcsac.sim import Outcome
 
 
@@ -75,7 +75,7 @@ def record_videos(
 def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt, checkpoint.pt or an SB3 model zip")
-    parser.add_argument("--episodes", type=int, default=500, help="test episodes (default: 500)")
+    parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help=f"test episodes (default: {TEST_EPISODES})")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument(

@@ -30,6 +30,8 @@ from qcsac.sim import BENCHMARK_VERSION, BatchSim, FirstEpisodes, Outcome, Polic
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
+TEST_EPISODES = 500
+"""The paper's test set: how many test episodes a score is on unless told otherwise (Table I)."""
 
 
 def test_sim_seed(eval_seed: int) -> int:
@@ -117,7 +119,7 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
 def score(
     policy: Policy,
     checkpoint: Path,
-    episodes: int = 500,
+    episodes: int = TEST_EPISODES,
     seed: int = 0,
     config: dict[str, Any] | None = None,
     threads: int | None = None,

@@ -15,12 +15,15 @@ from qcsac._cli import Parser, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import label_test_scenarios, stderr_progress
+from qcsac.scoring import TEST_EPISODES
 from qcsac.sim import full_config
 
 
 def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.oracle", description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=500, help="test episodes to label (default: 500)")
+    parser.add_argument(
+        "--episodes", type=int, default=TEST_EPISODES, help=f"test episodes to label (default: {TEST_EPISODES})"
+    )
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed, as qcsac.evaluate's (default: 0)")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")

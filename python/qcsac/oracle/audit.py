@@ -269,12 +269,18 @@ def _main(argv: list[str] | None = None) -> int:
     from qcsac._cli import Parser, json_object
     from qcsac._io import write_json
     from qcsac.oracle.labels import labels_for
+    from qcsac.scoring import TEST_EPISODES
 
     parser = Parser(prog="python -m qcsac.oracle.audit", description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=200, help="avoidable test scenarios to audit (default 200)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)")
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
-    parser.add_argument("--episodes", type=int, default=500, help="labelled test episodes to draw from (default 500)")
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=TEST_EPISODES,
+        help=f"labelled test episodes to draw from (default {TEST_EPISODES})",
+    )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     parser.add_argument("--sheet", type=Path, default=None, help="contact sheet of the best-paid non-succeeding driver")

@@ -9,6 +9,7 @@ from typing import Any
 
 from qcsac._cli import Parser, UsageError, run
 from qcsac._io import write_json
+from qcsac.scoring import TEST_EPISODES
 from qcsac.study.records import RunRecord, load_runs, policy_digest, score_file_name
 from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
 
@@ -124,8 +125,8 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episodes",
         type=int,
-        default=500,
-        help="test scenarios of the scores to read, without --evaluate (default: 500)",
+        default=TEST_EPISODES,
+        help=f"test scenarios of the scores to read, without --evaluate (default: {TEST_EPISODES})",
     )
     parser.add_argument(
         "--threads", type=int, default=None, help="simulator threads of --evaluate (default: all cores)"

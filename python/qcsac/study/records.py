@@ -8,6 +8,7 @@ from typing import Any
 
 from qcsac._io import file_digest
 from qcsac.run_folder import CONFIG, EVALS, METRICS_FILE, POLICY, read_json, read_jsonl, read_metrics
+from qcsac.scoring import TEST_EPISODES
 
 
 def score_file_name(eval_seed: int, episodes: int) -> str:
@@ -87,7 +88,7 @@ def policy_digest(path: Path) -> str | None:
     return file_digest(policy) if policy.exists() else None
 
 
-def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRecord:
+def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES) -> RunRecord:
     """The record of the run folder ``path`` (it must hold config.json), with its test
     evaluation of (``eval_seed``, ``eval_episodes``) where one scored its current policy."""
     config = read_json(path / CONFIG)
@@ -114,7 +115,7 @@ def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRec
     return RunRecord(path, settings, curve, last, steps, wall, test, training)
 
 
-def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = 500) -> list[RunRecord]:
+def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES) -> list[RunRecord]:
     """Every run folder directly under ``root`` (or ``root`` itself if it is one), by
     name (see :func:`load_run`)."""
     if not root.is_dir():
