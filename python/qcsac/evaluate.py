@@ -19,15 +19,15 @@ from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy
 from qcsac.scoring import TEST_EPISODES, evaluation_scenarios, score, test_sim_seed
-from qcsac.sim import Outcome
+from qcsac.sim import FAILURE_LABELS, Outcome
 
 
-def table(name: str, summary: dict[str, Any], failures: list[str]) -> str:
+def table(name: str, summary: dict[str, Any]) -> str:
     """The Table I row as an aligned Markdown table (header, rule, row)."""
-    head = ["policy", "success rate", "success", "fail", *failures]
+    head = ["policy", "success rate", "success", "fail", *FAILURE_LABELS]
     o = summary["outcomes"]
     row = [name, f"{100 * summary['success_rate']:.1f}%", str(summary["success"]), str(summary["fail"])]
-    row += [str(o[f]) for f in failures]
+    row += [str(o[f]) for f in FAILURE_LABELS]
     width = [max(len(h), len(r)) for h, r in zip(head, row)]
     lines = [
         "| " + " | ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(head, width))) + " |",
@@ -114,15 +114,14 @@ def _main(argv: list[str] | None = None) -> int:
             f"python -m qcsac.oracle --episodes {args.episodes} --seed {args.seed} makes them",
             file=sys.stderr,
         )
-    failures = [x.label for x in sorted(Outcome) if x not in (Outcome.RUNNING, Outcome.SUCCESS)]
-    print(table(str(args.checkpoint), summary, failures))
+    print(table(str(args.checkpoint), summary))
     if "oracle" in summary:
         split = summary["oracle"]
         by = split["failures"]
         print(
             f"oracle: {split['avoidable']}/{args.episodes} avoidable; success among them "
             f"{100 * split['success_among_avoidable']:.1f}%; failures avoidable / not found: "
-            + ", ".join(f"{f} {by[f]['avoidable']}/{by[f]['not_found']}" for f in failures)
+            + ", ".join(f"{f} {by[f]['avoidable']}/{by[f]['not_found']}" for f in FAILURE_LABELS)
         )
     if args.video is not None:
         picked = pick_videos(outcomes, args.video_episodes)

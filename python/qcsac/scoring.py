@@ -26,7 +26,17 @@ from numpy.typing import NDArray
 from qcsac._io import file_digest
 from qcsac._version import __version__
 from qcsac.run_folder import policy_path
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, FirstEpisodes, Outcome, Policy, config_digest, full_config
+from qcsac.sim import (
+    BENCHMARK_VERSION,
+    ENDING_LABELS,
+    FAILURES,
+    BatchSim,
+    FirstEpisodes,
+    Outcome,
+    Policy,
+    config_digest,
+    full_config,
+)
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
@@ -72,10 +82,10 @@ def play_episodes(
 def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = None) -> dict[str, Any]:
     """The evaluation summary (docs/benchmark.md, interfaces): episodes, success, fail, success_rate,
     outcomes, and mean_return where the returns are given."""
-    counts = {o.label: 0 for o in Outcome if o is not Outcome.RUNNING}
+    counts = dict.fromkeys(ENDING_LABELS, 0)
     for o in outcomes:
         counts[o.label] += 1
-    success = counts["success"]
+    success = counts[Outcome.SUCCESS.label]
     summary: dict[str, Any] = {
         "episodes": len(outcomes),
         "success": success,
@@ -103,8 +113,7 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
             "avoidable": int(sum(x is o and a for x, a in zip(outcomes, avoidable))),
             "not_found": int(sum(x is o and not a for x, a in zip(outcomes, avoidable))),
         }
-        for o in Outcome
-        if o not in (Outcome.RUNNING, Outcome.SUCCESS)
+        for o in FAILURES
     }
     return {
         "avoidable": n_avoidable,

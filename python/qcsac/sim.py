@@ -110,7 +110,8 @@ def rate_command(wanted: Any, angle: Any, max_rate: float, gain: float, limit: f
 OUTCOME_LABELS: tuple[str, ...] = tuple(o.label for o in sorted(Outcome))
 """``OUTCOME_LABELS[code]``: the label of each outcome code of ``info["outcome"]``."""
 ENDINGS: tuple[Outcome, ...] = tuple(o for o in sorted(Outcome) if o is not Outcome.RUNNING)
-"""The outcomes that end an episode, in code order: what a score counts."""
+"""The outcomes that end an episode, in code order: what a score counts (``timeout``
+truncates the episode, the others terminate it)."""
 FAILURES: tuple[Outcome, ...] = tuple(o for o in ENDINGS if o is not Outcome.SUCCESS)
 """The endings other than success, in code order: Table I's failure columns."""
 ENDING_LABELS: tuple[str, ...] = tuple(o.label for o in ENDINGS)

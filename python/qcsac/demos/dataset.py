@@ -20,10 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import Outcome
-
-ENDED_OUTCOMES: tuple[str, ...] = tuple(o.label for o in sorted(Outcome) if o is not Outcome.RUNNING)
-"""Outcome names an episode can end with; all but ``timeout`` are terminations."""
+from qcsac.sim import ENDING_LABELS, Outcome
 
 _TRUNCATED_OUTCOME = Outcome.TIMEOUT.label
 
@@ -101,7 +98,7 @@ class DemoDataset:
     def outcome_counts(self) -> dict[str, int]:
         """Episodes per outcome name, every ended outcome listed (zeros included)."""
         counts = Counter(str(o) for o in self.episode_outcomes)
-        return {name: counts.get(name, 0) for name in ENDED_OUTCOMES}
+        return {name: counts.get(name, 0) for name in ENDING_LABELS}
 
     def summary(self) -> dict[str, Any]:
         """The summary ``qcsac.demos --json`` writes: episodes, steps, success_rate, outcomes (name -> count)."""
@@ -282,9 +279,9 @@ def _check_episode_index(data: DemoDataset) -> None:
         )
     if int(lengths.sum()) != data.num_steps:
         raise DemoFormatError(f"episode_lengths sum to {int(lengths.sum())}, but there are {data.num_steps} steps")
-    unknown = sorted(set(data.episode_outcomes.tolist()) - set(ENDED_OUTCOMES))
+    unknown = sorted(set(data.episode_outcomes.tolist()) - set(ENDING_LABELS))
     if unknown:
-        raise DemoFormatError(f"episode_outcomes holds unknown outcomes {unknown}; expected any of {ENDED_OUTCOMES}")
+        raise DemoFormatError(f"episode_outcomes holds unknown outcomes {unknown}; expected any of {ENDING_LABELS}")
 
 
 def _check_transitions(data: DemoDataset) -> None:

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from qcsac.sim import Outcome
+
 
 class Rate:
     """Env steps per second over the last :data:`WINDOW_S` seconds (at least two episode ends),
@@ -61,7 +63,7 @@ class Progress:
         """Notes one iteration's ended episodes (``rows``, taking the count from ``before`` to
         ``done``); returns the windowed rate where any ended."""
         for row in rows:
-            self.recent.append((float(row["return"]), row["outcome"] == "success"))
+            self.recent.append((float(row["return"]), row["outcome"] == Outcome.SUCCESS.label))
         fps = self.rate.add(time.perf_counter(), env_steps) if rows else None
         if self.bar is not None and not self.learning and updates > 0:
             self.learning = True

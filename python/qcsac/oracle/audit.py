@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from qcsac.oracle.labels import Label, _obstacle_end
 from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
-from qcsac.sim import OUTCOME_LABELS, BatchSim, Obs, Outcome, full_config
+from qcsac.sim import ENDING_LABELS, BatchSim, Obs, Outcome, full_config
 
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
@@ -200,14 +200,14 @@ def audit(labels: list[Label], overrides: dict[str, Any] | None = None, threads:
 
 
 def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.int64]) -> dict[str, Any]:
-    names = [o.label for o in Outcome if o is not Outcome.RUNNING] + (["no_grip"] if "no_grip" in outcomes else [])
+    names = [*ENDING_LABELS] + (["no_grip"] if "no_grip" in outcomes else [])
     counts = {name: outcomes.count(name) for name in names}
     return {
         "mean_return": float(np.mean(returns)),
         "std_return": float(np.std(returns)),
         "mean_steps": float(np.mean(steps)),
         "outcomes": counts,
-        "success_rate": counts["success"] / len(outcomes),
+        "success_rate": counts[Outcome.SUCCESS.label] / len(outcomes),
         "returns": [round(float(r), 3) for r in returns],
     }
 
@@ -238,7 +238,7 @@ def verdict(rows: dict[str, Any]) -> dict[str, Any]:
 
 def table(result: dict[str, Any]) -> str:
     """The audit as a Markdown table: v2's outcome mix and mean return, and the grip window's."""
-    names = [label for label in OUTCOME_LABELS if label != "running"]
+    names = list(ENDING_LABELS)
     head = ["driver", "mean return", *names, "mean return (window)", "no_grip (window)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, row in result["behaviours"].items():

@@ -31,7 +31,7 @@ import numpy as np
 
 from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
-from qcsac.sim import OUTCOME_LABELS
+from qcsac.sim import FAILURE_LABELS, Outcome
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import improvement_probability, interval_estimates, iqm_interval
 
@@ -63,7 +63,6 @@ COMPARISONS = (
 )
 """The paper's claims as pairs: the first is claimed better than the second (Table I, Fig. 7b, 7c)."""
 ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in names))
-FAILURES = tuple(label for label in OUTCOME_LABELS if label not in ("running", "success"))
 CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
 NOT_COMPARED = frozenset({"episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every"})
 
@@ -154,7 +153,7 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
                         float(np.mean([t["oracle"]["failures"][f][k] for t in scored]))
                         for k in ("avoidable", "not_found")
                     ]
-                    for f in FAILURES
+                    for f in FAILURE_LABELS
                 }
                 if split
                 else {},
@@ -174,7 +173,7 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
 
 
 def _successes(test: dict[str, Any]) -> set[int]:
-    return {k for k, outcome in enumerate(test["episode_outcomes"]) if outcome == "success"}
+    return {k for k, outcome in enumerate(test["episode_outcomes"]) if outcome == Outcome.SUCCESS.label}
 
 
 def _pct(x: float | None) -> str:
@@ -191,7 +190,7 @@ def markdown(rows: list[Row]) -> str:
         "mean",
         "IQM [95% CI over runs]",
         "among avoidable",
-        *(f"{f} (avoid. / not found)" for f in FAILURES),
+        *(f"{f} (avoid. / not found)" for f in FAILURE_LABELS),
         "episodes",
         "env steps",
         "train h",
@@ -208,7 +207,7 @@ def markdown(rows: list[Row]) -> str:
             _pct(r.mean),
             iqm,
             _pct(r.among_avoidable),
-            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in FAILURES),
+            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in FAILURE_LABELS),
             f"{r.episodes:,.0f}",
             f"{r.env_steps:,.0f}",
             f"{r.hours:.2f}",
