@@ -6,7 +6,18 @@ import numpy as np
 import pytest
 
 from qcsac._sim import outcome_names
-from qcsac.sim import REWARD_TERMS, BatchSim, Outcome, default_config
+from qcsac.sim import (
+    ENDING_LABELS,
+    ENDINGS,
+    FAILURE_LABELS,
+    FAILURES,
+    OBSERVATION_SIZE,
+    REWARD_TERMS,
+    BatchSim,
+    FirstEpisodes,
+    Outcome,
+    default_config,
+)
 
 
 def zeros(n: int) -> np.ndarray:
@@ -20,6 +31,7 @@ def test_sizes_and_defaults_come_from_rust() -> None:
     assert config == BatchSim.default_config() == sim.config()
     assert config["road"]["lanes"] == 3
     assert config["sensor"]["num_rays"] == sim.observation_size - 8
+    assert sim.observation_size == OBSERVATION_SIZE
 
 
 def test_outcome_codes_match_rust() -> None:
@@ -52,6 +64,34 @@ def test_seed_none_draws_a_seed_that_reproduces() -> None:
     assert a.seed != b.seed
     again = BatchSim(2, seed=a.seed)
     np.testing.assert_array_equal(a.reset(seed=a.seed), again.reset(seed=a.seed))
+
+
+def test_outcome_sets_are_the_simulators_endings_and_failures() -> None:
+    assert ENDING_LABELS == tuple(outcome_names()[1:]) == tuple(o.label for o in ENDINGS)
+    assert tuple(o.label for o in FAILURES) == FAILURE_LABELS
+    assert set(ENDINGS) - set(FAILURES) == {Outcome.SUCCESS}
+    assert Outcome.RUNNING not in ENDINGS and Outcome.TIMEOUT in FAILURES
+
+
+def test_first_episodes_tallies_each_envs_first_episode_alone() -> None:
+    """FirstEpisodes' tallies are what one-env batches of the same scenarios give, played by hand."""
+    sim = BatchSim(5, seed=7, threads=1)
+    obs = sim.reset(seed=7)
+    pins = sim.scenarios()
+    played = FirstEpisodes(sim, obs, lambda o, _: zeros(len(o))).play()
+    assert not played.running.any() and played.t == played.steps.max()
+    for k, pin in enumerate(pins):
+        one = BatchSim(1, seed=0, threads=1)
+        one.reset(scenarios=[pin])
+        outcome, steps, total = 0, 0, 0.0
+        while outcome == Outcome.RUNNING:
+            _, reward, _, _, info = one.step(zeros(1))
+            outcome, steps, total = int(info["outcome"][0]), steps + 1, total + float(reward[0])
+        assert (played.outcome[k], played.steps[k], played.returns[k]) == (outcome, steps, total)
+        np.testing.assert_array_equal(played.final_obs[k], info["final_obs"][0])
+    cut = FirstEpisodes(sim, sim.reset(seed=7), lambda o, _: zeros(len(o)), horizon=3).play()
+    assert cut.t == 3 and (cut.outcome == Outcome.RUNNING).all() and (cut.steps == 3).all()
+    assert not cut.final_obs.any(), "no first episode ended within the horizon"
 
 
 def test_reset_and_step_outputs() -> None:

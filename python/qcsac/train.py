@@ -28,12 +28,13 @@ from typing import Any
 from qcsac._cli import INTERRUPTED, Parser, UsageError, json_object, plain, run
 from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
 from qcsac.run_folder import CHECKPOINT, write_summary
+from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE
 
 PROG = "python -m qcsac.train"
 SWITCHES = ("qnfd", "sddu", "fer")
 CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": (*PRECISIONS, "auto")}
-BYTES_PER_TRANSITION = 4 * (2 * 98 + 2 + 2)
-"""Replay memory per transition: float32 s, s′, a, r and done (98-entry observations)."""
+BYTES_PER_TRANSITION = 4 * (2 * OBSERVATION_SIZE + ACTION_SIZE + 2)
+"""Replay memory per transition: float32 s, s′, a, r and done (the default config's observations)."""
 
 
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):

@@ -36,8 +36,9 @@ from qcsac._io import write_json
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import PRECISIONS, TrainSettings
 from qcsac.learn.transitions import Batch
+from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE
 
-OBS, ACT = 98, 2
+OBS, ACT = OBSERVATION_SIZE, ACTION_SIZE
 WIDTHS = (64, 128, 256)
 STACKED_SEEDS = "not implemented: each seed is its own process (qcsac.sweep); no stacked-network learner exists"
 

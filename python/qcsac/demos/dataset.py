@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import ENDING_LABELS, Outcome
+from qcsac.sim import ACTION_SIZE, ENDING_LABELS, OBSERVATION_SIZE, Outcome
 
 _TRUNCATED_OUTCOME = Outcome.TIMEOUT.label
 
@@ -121,13 +121,18 @@ class DemoDataset:
         return concat([self, from_episodes([episode], self.settings)], self.settings)
 
     @classmethod
-    def empty(cls, settings: dict[str, Any], observation_size: int = 98, action_size: int = 2) -> DemoDataset:
+    def empty(
+        cls, settings: dict[str, Any], observation_size: int = OBSERVATION_SIZE, action_size: int = ACTION_SIZE
+    ) -> DemoDataset:
         """A dataset with no episodes, for a recorder to append to."""
         return from_episodes([], settings, observation_size, action_size)
 
 
 def from_episodes(
-    episodes: list[Episode], settings: dict[str, Any], observation_size: int = 98, action_size: int = 2
+    episodes: list[Episode],
+    settings: dict[str, Any],
+    observation_size: int = OBSERVATION_SIZE,
+    action_size: int = ACTION_SIZE,
 ) -> DemoDataset:
     """A dataset of ``episodes`` in order; sizes are used only when the list is empty."""
     if episodes:

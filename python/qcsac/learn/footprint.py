@@ -22,8 +22,9 @@ from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
+from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE
 
-OBS, ACT = 98, 2
+OBS, ACT = OBSERVATION_SIZE, ACTION_SIZE
 
 
 def _episode(rng: np.random.Generator, length: int) -> tuple[np.ndarray, ...]:
