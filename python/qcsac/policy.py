@@ -21,6 +21,7 @@ import numpy as np
 from qcsac._io import warn
 from qcsac.extras import require
 from qcsac.run_folder import policy_path
+from qcsac.sim import BatchSim
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor
@@ -44,13 +45,25 @@ def load_actor(path: str | Path) -> Actor:
         weights = state["learner"]["actor"]
     else:
         raise ValueError(f"{p} holds no policy")
-    hidden = int(weights["body.0.weight"].shape[0])
-    observation_size = int(weights["body.0.weight"].shape[1])
-    action_size = int(weights["head.weight"].shape[0]) // 2
+    observation_size, action_size, hidden = actor_shape(state)
     actor = Actor(observation_size, action_size, hidden, obs_scale=weights["scaler.scale"].numpy())
     actor.load_state_dict(weights)
     actor.eval()
     return actor
+
+
+def actor_shape(state: dict[str, Any]) -> tuple[int, int, int]:
+    """The actor's observation size, action size and hidden width, as its file records them.
+
+    A ``policy.pt`` records all three (every policy in results/ does). A ``checkpoint.pt``
+    records the run's settings: the width, and the simulator overrides whose batch the
+    actor observed, which give the sizes.
+    """
+    if "actor" in state:
+        return int(state["observation_size"]), int(state["action_size"]), int(state["hidden"])
+    settings = state["settings"]
+    sim = BatchSim(1, seed=0, config=settings.get("config") or None, threads=1)
+    return sim.observation_size, sim.action_size, int(settings["hidden"])
 
 
 def policy_file(path: str | Path) -> Path:
