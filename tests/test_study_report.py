@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from qcsac.run_folder import score_file_name
 from qcsac.study import group_runs, load_runs, summarize_groups, wilson_interval
 from qcsac.study.__main__ import main as study_main
-from qcsac.study.records import score_file_name
 from qcsac.study.stats import iqm_interval
 from qcsac.train import main as train_main
 
@@ -81,6 +81,7 @@ def fake_run(
     score = {"episodes": 50, "success": success, "success_rate": success / 50, "run_episodes": trained,
              "policy_sha256": None, "oracle": {"avoidable": 40, "success_on_avoidable": success}}  # fmt: skip
     (run / score_file_name(0, 50)).write_text(json.dumps(score))
+    (run / "summary.json").write_text(json.dumps({"episodes": 100}))
     return run
 
 
@@ -245,6 +246,7 @@ def study_run(root: Path, method: str, seed: int, success: int, **settings: obje
     score = {"episodes": 50, "success": success, "success_rate": success / 50, "run_episodes": 100,
              "policy_sha256": None, "oracle": oracle, "episode_outcomes": outcomes}  # fmt: skip
     (run / score_file_name(0, 50)).write_text(json.dumps(score))
+    (run / "summary.json").write_text(json.dumps({"episodes": 100}))
     return run
 
 

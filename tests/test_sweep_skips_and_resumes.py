@@ -160,10 +160,7 @@ def test_dry_run_lists_states_and_commands(tmp_path: Path, capsys: pytest.Captur
 
 
 def test_a_folders_state_decides_how_its_run_starts(tmp_path: Path) -> None:
-    assert (
-        run_folder.PREVIOUS_CHECKPOINT in run_folder.TRAINED_FILES
-        and run_folder.SUMMARY not in run_folder.TRAINED_FILES
-    )
+    assert run_folder.PREVIOUS_CHECKPOINT in run_folder.TRAINED_FILES and run_folder.SUMMARY in run_folder.TRAINED_FILES
     assert rundir.begin_state(tmp_path, 5) == "new"
     (tmp_path / "metrics.csv").write_text("episode\n1\n")
     assert rundir.begin_state(tmp_path, 5) == "new", "killed before its first checkpoint: starts over"
@@ -176,7 +173,7 @@ def test_a_folders_state_decides_how_its_run_starts(tmp_path: Path) -> None:
 
 def test_metrics_reader_follows_appends_and_rewrites(tmp_path: Path) -> None:
     path = tmp_path / "metrics.csv"
-    reader = rundir.MetricsReader(tmp_path)
+    reader = run_folder.MetricsFollower(tmp_path)
     assert reader.read().episodes == 0
     path.write_text("episode,env_steps,wall_s\n1,10,0.5\n2,25,1.0\n3,3")
     progress = reader.read()
@@ -268,7 +265,7 @@ def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp
     (spec,) = grid.expand_grid(["sac"], ["full"], [0], grid.parse_assignments(long), root)
     try:
         deadline = time.monotonic() + 120
-        while rundir.MetricsReader(spec.out).read().episodes < 1 and time.monotonic() < deadline:
+        while run_folder.MetricsFollower(spec.out).read().episodes < 1 and time.monotonic() < deadline:
             time.sleep(0.2)
         sweep_process.send_signal(signal.SIGINT)  # Ctrl-C reaches the sweep only: its children have their own sessions
         assert sweep_process.wait(timeout=120) == 130

@@ -10,9 +10,10 @@ Torch-free: the sweep's driver, the study and policy loading read folders withou
 | ``eval.jsonl`` | one periodic held-out evaluation per line | train |
 | ``checkpoint.pt``, ``checkpoint.prev.pt`` | the run's whole state, and the one before | train |
 | ``policy.pt`` | the deployable actor | train |
-| ``summary.json`` | train's final summary (``--json``), after the last checkpoint | train |
+| ``summary.json`` | train's final summary, after the last checkpoint: the run is :func:`finished` | train |
 | ``train.log`` | each attempt's output, after a header line | the sweep |
 | ``tb/`` | TensorBoard events | train |
+| ``test-eval-s{S}-n{N}.json`` | a test score of the policy (:func:`score_file_name`) | the study |
 
 A run killed while appending (a full disk, a power cut) can leave a torn last line in
 ``metrics.csv`` or ``eval.jsonl``: the readers drop it with one warning naming the file,
@@ -25,6 +26,7 @@ import csv
 import io
 import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -34,13 +36,28 @@ CONFIG = "config.json"
 METRICS_FILE = "metrics.csv"
 EVALS = "eval.jsonl"
 CHECKPOINT = "checkpoint.pt"
-PREVIOUS_CHECKPOINT = "checkpoint.prev.pt"
 POLICY = "policy.pt"
 SUMMARY = "summary.json"
 LOG = "train.log"
 TENSORBOARD = "tb"
-TRAINED_FILES = (CONFIG, METRICS_FILE, EVALS, CHECKPOINT, PREVIOUS_CHECKPOINT, POLICY, TENSORBOARD)
+
+
+def previous_path(path: Path) -> Path:
+    """Where the checkpoint before ``path`` is kept (``checkpoint.prev.pt``)."""
+    return path.with_name(f"{path.stem}.prev{path.suffix}")
+
+
+PREVIOUS_CHECKPOINT = previous_path(Path(CHECKPOINT)).name
+TRAINED_FILES = (CONFIG, METRICS_FILE, EVALS, CHECKPOINT, PREVIOUS_CHECKPOINT, POLICY, SUMMARY, TENSORBOARD)
 """What training writes into a folder (and ``train --force`` removes)."""
+
+
+def score_file_name(eval_seed: int, episodes: int) -> str:
+    """The file in a run folder holding qcsac.study --evaluate's test evaluation
+    (qcsac.evaluate's JSON plus ``run_episodes``, the episodes trained when scored, and
+    ``policy_sha256``, the weights scored)."""
+    return f"test-eval-s{eval_seed}-n{episodes}.json"
+
 
 METRICS = (
     "episode",
@@ -109,13 +126,75 @@ def read_jsonl(path: Path, quiet: bool = False) -> list[dict[str, Any]]:
     return rows
 
 
+def _metrics_rows(header: str, lines: list[str]) -> list[dict[str, str]]:
+    """The rows of complete ``metrics.csv`` lines under its ``header`` line, as text; a row
+    with too few or too many fields is left out."""
+    rows = csv.DictReader(io.StringIO("\n".join([header, *lines]) + "\n"))
+    return [r for r in rows if None not in r.values() and None not in r]
+
+
 def read_metrics(path: Path, quiet: bool = False) -> list[dict[str, str]]:
     """The rows of ``metrics.csv`` as text ([] if absent), a torn last row left out."""
     if not path.exists():
         return []
     lines = _complete_lines(path, quiet)
-    rows = list(csv.DictReader(io.StringIO("\n".join(lines) + "\n"))) if lines else []
-    return [r for r in rows if None not in r.values() and None not in r]
+    return _metrics_rows(lines[0], lines[1:]) if lines else []
+
+
+@dataclass
+class TrainingProgress:
+    """A run's last logged episode."""
+
+    episodes: int = 0
+    env_steps: int = 0
+    wall_s: float = 0.0
+
+    @property
+    def steps_per_s(self) -> float | None:
+        """Env steps per second over the run's whole training time (resumes included)."""
+        return self.env_steps / self.wall_s if self.wall_s > 0 else None
+
+
+class MetricsFollower:
+    """Follows a run's ``metrics.csv`` as it grows, reading only what was appended since
+    the last call (rows as :func:`read_metrics` reads them); a rewritten file (a resume
+    cuts it back to the checkpoint) is read again from the start."""
+
+    def __init__(self, out: Path) -> None:
+        """Nothing is read before the first :meth:`read`."""
+        self.path = out / METRICS_FILE
+        self._inode: int | None = None
+        self._offset = 0
+        self._header: str | None = None
+        self.progress = TrainingProgress()
+
+    def read(self) -> TrainingProgress:
+        """The progress as of now."""
+        try:
+            stat = self.path.stat()
+        except OSError:
+            return self.progress
+        if stat.st_ino != self._inode or stat.st_size < self._offset:
+            self._inode, self._offset, self._header, self.progress = stat.st_ino, 0, None, TrainingProgress()
+        if stat.st_size == self._offset:
+            return self.progress
+        with self.path.open("rb") as f:
+            f.seek(self._offset)
+            chunk = f.read(stat.st_size - self._offset)
+        complete = chunk[: chunk.rfind(b"\n") + 1]  # a torn last line waits for its end
+        self._offset += len(complete)
+        lines = complete.decode().splitlines()
+        if self._header is None and lines:
+            self._header = lines.pop(0)
+        rows = _metrics_rows(self._header, lines) if self._header is not None and lines else []
+        if rows:
+            last = rows[-1]
+            self.progress = TrainingProgress(
+                episodes=self.progress.episodes + len(rows),
+                env_steps=int(last.get("env_steps", 0)),
+                wall_s=float(last.get("wall_s", 0.0)),
+            )
+        return self.progress
 
 
 def write_metrics(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -170,6 +249,17 @@ def read_summary(out: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return data if isinstance(data, dict) else None
+
+
+def finished(out: Path, target_episodes: int) -> bool:
+    """Whether the run in ``out`` has trained ``target_episodes`` (or more): the one test of
+    "finished", for the sweep (skip it) and the study (score it)."""
+    # Read from summary.json, not from metrics.csv's last row: train writes the summary only
+    # after the last checkpoint and policy.pt, whereas buffered metrics rows reach the disk
+    # before that final save. A run killed in between has every metrics row but an older
+    # policy.pt; it is not finished (the sweep resumes it, the study waits for it).
+    done = read_summary(out)
+    return done is not None and int(done.get("episodes", 0)) >= target_episodes
 
 
 def write_summary(path: Path, summary: dict[str, Any]) -> None:

@@ -17,12 +17,9 @@ from typing import Any
 
 import torch
 
+from qcsac.run_folder import previous_path
+
 TEMPORARY_SUFFIX = ".tmp"
-
-
-def previous_path(path: Path) -> Path:
-    """Where the checkpoint before ``path`` is kept."""
-    return path.with_name(f"{path.stem}.prev{path.suffix}")
 
 
 def fsync_dir(folder: Path) -> None:

@@ -41,11 +41,13 @@ from qcsac.run_folder import (
     CHECKPOINT,
     EVALS,
     POLICY,
+    SUMMARY,
     append_jsonl,
     prepare_folder,
     record_resume,
     trim_evals,
     write_config,
+    write_summary,
 )
 from qcsac.scoring import held_out_sim_seed, play_episodes, summarize
 from qcsac.sim import BatchSim, Outcome
@@ -188,12 +190,14 @@ class Trainer:
                 f"{self.out}: no gradient step was taken (learning starts after {s.learning_starts} env steps; "
                 f"the run took {self.env_steps}): {POLICY} holds the untrained actor, marked updates=0"
             )
-        return {
+        summary = {
             "episodes": self.episodes_done,
             "env_steps": self.env_steps,
             "updates": self.updates,
             "wall_s": self.wall,
         }
+        write_summary(self.out / SUMMARY, summary)  # after the last checkpoint: run_folder.finished
+        return summary
 
     @contextmanager
     def _stop_requests(self) -> Iterator[None]:

@@ -9,8 +9,9 @@ from typing import Any
 
 from qcsac._cli import Parser, UsageError, run
 from qcsac._io import write_json
+from qcsac.run_folder import score_file_name
 from qcsac.scoring import TEST_EPISODES
-from qcsac.study.records import RunRecord, load_runs, policy_digest, score_file_name
+from qcsac.study.records import RunRecord, load_runs, policy_digest
 from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
 
 

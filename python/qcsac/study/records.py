@@ -7,15 +7,18 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._io import file_digest
-from qcsac.run_folder import CONFIG, EVALS, METRICS_FILE, POLICY, read_json, read_jsonl, read_metrics
+from qcsac.run_folder import (
+    CONFIG,
+    EVALS,
+    METRICS_FILE,
+    POLICY,
+    finished,
+    read_json,
+    read_jsonl,
+    read_metrics,
+    score_file_name,
+)
 from qcsac.scoring import TEST_EPISODES
-
-
-def score_file_name(eval_seed: int, episodes: int) -> str:
-    """The file in a run folder holding qcsac.study --evaluate's test evaluation
-    (qcsac.evaluate's JSON plus ``run_episodes``, the episodes trained when scored, and
-    ``policy_sha256``, the weights scored)."""
-    return f"test-eval-s{eval_seed}-n{episodes}.json"
 
 
 @dataclass(frozen=True)
@@ -63,8 +66,8 @@ class RunRecord:
 
     @property
     def finished(self) -> bool:
-        """Trained its target episodes (a sweep may still raise the target)."""
-        return self.episodes >= int(self.settings["episodes"])
+        """Trained its target episodes (a sweep may still raise the target): ``run_folder.finished``."""
+        return finished(self.path, int(self.settings["episodes"]))
 
 
 def _metrics(path: Path) -> tuple[dict[int, tuple[int, float]], list[TrainingEpisode]]:

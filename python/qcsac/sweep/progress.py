@@ -38,7 +38,7 @@ class ProgressView:
         self.tty = self.stream.isatty()
         self.every_s = every_s
         self.started_at = time.time()
-        self.readers = {s.name: rundir.MetricsReader(s.out) for s in self.specs}
+        self.readers = {s.name: run_folder.MetricsFollower(s.out) for s in self.specs}
         self.results: dict[str, RunResult] = {}
         self._drawn = 0
         self._last = time.monotonic()

@@ -17,7 +17,7 @@ STATES = ("finished", "broken", "interrupted", "pending")
 def run_entry(spec: RunSpec, result: RunResult) -> dict[str, Any]:
     """name, dir, args, began_as, state, exit_code, wall_s, episodes, target_episodes,
     env_steps, held_out (last periodic evaluation or None), log, and error for a broken run."""
-    progress = rundir.MetricsReader(spec.out).read()
+    progress = run_folder.MetricsFollower(spec.out).read()
     return {
         "name": spec.name,
         "dir": str(spec.out),
