@@ -26,10 +26,22 @@ from numpy.typing import NDArray
 from qcsac._io import file_digest
 from qcsac._version import __version__
 from qcsac.run_folder import policy_path
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, Policy, config_digest, full_config
+from qcsac.sim import (
+    BENCHMARK_VERSION,
+    ENDING_LABELS,
+    FAILURES,
+    BatchSim,
+    FirstEpisodes,
+    Outcome,
+    Policy,
+    config_digest,
+    full_config,
+)
 
 EVAL_SEED_BASE = 1 << 62
 HELD_OUT_SEED_BASE = 1 << 61
+TEST_EPISODES = 500
+"""The paper's test set: how many test episodes a score is on unless told otherwise (Table I)."""
 
 
 def test_sim_seed(eval_seed: int) -> int:
@@ -63,25 +75,17 @@ def play_episodes(
 ) -> tuple[list[Outcome], NDArray[np.float64]]:
     """The outcome and the undiscounted return of the first episode of envs 0 … episodes − 1
     of ``sim_seed``."""
-    sim, obs = evaluation_batch(episodes, sim_seed, config, threads)
-    result = np.zeros(episodes, dtype=np.int8)
-    returns = np.zeros(episodes, dtype=np.float64)
-    while (result == 0).any():
-        obs, reward, _, _, info = sim.step(np.asarray(policy(obs), dtype=np.float32))
-        running = result == 0
-        returns[running] += reward[running]
-        ended = (info["outcome"] != 0) & running
-        result[ended] = info["outcome"][ended]
-    return [Outcome(int(o)) for o in result], returns
+    played = FirstEpisodes(*evaluation_batch(episodes, sim_seed, config, threads), lambda obs, _: policy(obs)).play()
+    return [Outcome(int(o)) for o in played.outcome], played.returns
 
 
 def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = None) -> dict[str, Any]:
     """The evaluation summary (docs/benchmark.md, interfaces): episodes, success, fail, success_rate,
     outcomes, and mean_return where the returns are given."""
-    counts = {o.label: 0 for o in Outcome if o is not Outcome.RUNNING}
+    counts = dict.fromkeys(ENDING_LABELS, 0)
     for o in outcomes:
         counts[o.label] += 1
-    success = counts["success"]
+    success = counts[Outcome.SUCCESS.label]
     summary: dict[str, Any] = {
         "episodes": len(outcomes),
         "success": success,
@@ -109,8 +113,7 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
             "avoidable": int(sum(x is o and a for x, a in zip(outcomes, avoidable))),
             "not_found": int(sum(x is o and not a for x, a in zip(outcomes, avoidable))),
         }
-        for o in Outcome
-        if o not in (Outcome.RUNNING, Outcome.SUCCESS)
+        for o in FAILURES
     }
     return {
         "avoidable": n_avoidable,
@@ -125,7 +128,7 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
 def score(
     policy: Policy,
     checkpoint: Path,
-    episodes: int = 500,
+    episodes: int = TEST_EPISODES,
     seed: int = 0,
     config: dict[str, Any] | None = None,
     threads: int | None = None,

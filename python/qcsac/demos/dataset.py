@@ -20,10 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import Outcome
-
-ENDED_OUTCOMES: tuple[str, ...] = tuple(o.label for o in sorted(Outcome) if o is not Outcome.RUNNING)
-"""Outcome names an episode can end with; all but ``timeout`` are terminations."""
+from qcsac.sim import ACTION_SIZE, ENDING_LABELS, OBSERVATION_SIZE, Outcome
 
 _TRUNCATED_OUTCOME = Outcome.TIMEOUT.label
 
@@ -101,7 +98,7 @@ class DemoDataset:
     def outcome_counts(self) -> dict[str, int]:
         """Episodes per outcome name, every ended outcome listed (zeros included)."""
         counts = Counter(str(o) for o in self.episode_outcomes)
-        return {name: counts.get(name, 0) for name in ENDED_OUTCOMES}
+        return {name: counts.get(name, 0) for name in ENDING_LABELS}
 
     def summary(self) -> dict[str, Any]:
         """The summary ``qcsac.demos --json`` writes: episodes, steps, success_rate, outcomes (name -> count)."""
@@ -124,13 +121,18 @@ class DemoDataset:
         return concat([self, from_episodes([episode], self.settings)], self.settings)
 
     @classmethod
-    def empty(cls, settings: dict[str, Any], observation_size: int = 98, action_size: int = 2) -> DemoDataset:
+    def empty(
+        cls, settings: dict[str, Any], observation_size: int = OBSERVATION_SIZE, action_size: int = ACTION_SIZE
+    ) -> DemoDataset:
         """A dataset with no episodes, for a recorder to append to."""
         return from_episodes([], settings, observation_size, action_size)
 
 
 def from_episodes(
-    episodes: list[Episode], settings: dict[str, Any], observation_size: int = 98, action_size: int = 2
+    episodes: list[Episode],
+    settings: dict[str, Any],
+    observation_size: int = OBSERVATION_SIZE,
+    action_size: int = ACTION_SIZE,
 ) -> DemoDataset:
     """A dataset of ``episodes`` in order; sizes are used only when the list is empty."""
     if episodes:
@@ -282,9 +284,9 @@ def _check_episode_index(data: DemoDataset) -> None:
         )
     if int(lengths.sum()) != data.num_steps:
         raise DemoFormatError(f"episode_lengths sum to {int(lengths.sum())}, but there are {data.num_steps} steps")
-    unknown = sorted(set(data.episode_outcomes.tolist()) - set(ENDED_OUTCOMES))
+    unknown = sorted(set(data.episode_outcomes.tolist()) - set(ENDING_LABELS))
     if unknown:
-        raise DemoFormatError(f"episode_outcomes holds unknown outcomes {unknown}; expected any of {ENDED_OUTCOMES}")
+        raise DemoFormatError(f"episode_outcomes holds unknown outcomes {unknown}; expected any of {ENDING_LABELS}")
 
 
 def _check_transitions(data: DemoDataset) -> None:

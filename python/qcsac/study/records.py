@@ -7,14 +7,18 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._io import file_digest
-from qcsac.run_folder import CONFIG, EVALS, METRICS_FILE, POLICY, read_json, read_jsonl, read_metrics
-
-
-def score_file_name(eval_seed: int, episodes: int) -> str:
-    """The file in a run folder holding qcsac.study --evaluate's test evaluation
-    (qcsac.evaluate's JSON plus ``run_episodes``, the episodes trained when scored, and
-    ``policy_sha256``, the weights scored)."""
-    return f"test-eval-s{eval_seed}-n{episodes}.json"
+from qcsac.run_folder import (
+    CONFIG,
+    EVALS,
+    METRICS_FILE,
+    POLICY,
+    finished,
+    read_json,
+    read_jsonl,
+    read_metrics,
+    score_file_name,
+)
+from qcsac.scoring import TEST_EPISODES
 
 
 @dataclass(frozen=True)
@@ -62,8 +66,8 @@ class RunRecord:
 
     @property
     def finished(self) -> bool:
-        """Trained its target episodes (a sweep may still raise the target)."""
-        return self.episodes >= int(self.settings["episodes"])
+        """Trained its target episodes (a sweep may still raise the target): ``run_folder.finished``."""
+        return finished(self.path, int(self.settings["episodes"]))
 
 
 def _metrics(path: Path) -> tuple[dict[int, tuple[int, float]], list[TrainingEpisode]]:
@@ -87,7 +91,7 @@ def policy_digest(path: Path) -> str | None:
     return file_digest(policy) if policy.exists() else None
 
 
-def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRecord:
+def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES) -> RunRecord:
     """The record of the run folder ``path`` (it must hold config.json), with its test
     evaluation of (``eval_seed``, ``eval_episodes``) where one scored its current policy."""
     config = read_json(path / CONFIG)
@@ -114,7 +118,7 @@ def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = 500) -> RunRec
     return RunRecord(path, settings, curve, last, steps, wall, test, training)
 
 
-def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = 500) -> list[RunRecord]:
+def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES) -> list[RunRecord]:
     """Every run folder directly under ``root`` (or ``root`` itself if it is one), by
     name (see :func:`load_run`)."""
     if not root.is_dir():

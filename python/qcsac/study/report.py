@@ -35,7 +35,7 @@ import numpy as np
 
 from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
-from qcsac.sim import OUTCOME_LABELS
+from qcsac.sim import FAILURE_LABELS, Outcome
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import (
     MIN_RUNS,
@@ -78,7 +78,6 @@ ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in na
 LATE = (2000, 3000)
 """The episodes over which the held-out success slope is taken: the paper says QC-SAC
 without SDDU declines after about 2,000 episodes."""
-FAILURES = tuple(label for label in OUTCOME_LABELS if label not in ("running", "success"))
 CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
 NOT_COMPARED = frozenset({"episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every"})
 
@@ -169,7 +168,7 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
                         float(np.mean([t["oracle"]["failures"][f][k] for t in scored]))
                         for k in ("avoidable", "not_found")
                     ]
-                    for f in FAILURES
+                    for f in FAILURE_LABELS
                 }
                 if split
                 else {},
@@ -189,7 +188,7 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
 
 
 def _successes(test: dict[str, Any]) -> set[int]:
-    return {k for k, outcome in enumerate(test["episode_outcomes"]) if outcome == "success"}
+    return {k for k, outcome in enumerate(test["episode_outcomes"]) if outcome == Outcome.SUCCESS.label}
 
 
 def _pct(x: float | None) -> str:
@@ -208,7 +207,7 @@ def markdown(
         "mean",
         "IQM [95% CI over runs]",
         "among avoidable",
-        *(f"{f} (avoid. / not found)" for f in FAILURES),
+        *(f"{f} (avoid. / not found)" for f in FAILURE_LABELS),
         "episodes",
         "env steps",
         "train h",
@@ -225,7 +224,7 @@ def markdown(
             _pct(r.mean),
             iqm,
             _pct(r.among_avoidable),
-            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in FAILURES),
+            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in FAILURE_LABELS),
             f"{r.episodes:,.0f}",
             f"{r.env_steps:,.0f}",
             f"{r.hours:.2f}",
