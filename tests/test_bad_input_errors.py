@@ -123,6 +123,14 @@ def test_bad_sizes() -> None:
         BatchSim(1, seed=0, threads=0)
     with pytest.raises(ValueError, match=r"env must be an index in \[0, 1\)"):
         BatchSim(1, seed=0).vehicle(1)
+    # Negative counts name their argument (Rust's unsigned ints alone would say OverflowError).
+    with pytest.raises(ValueError, match="num_envs must be at least 1, got -1"):
+        BatchSim(-1)
+    with pytest.raises(ValueError, match="threads must be at least 1, got -2"):
+        BatchSim(1, seed=0, threads=-2)
+    with pytest.raises(ValueError, match="num_envs must be at least 1, got -3"):
+        gym.make_vec(ENV_ID, num_envs=-3, vectorization_mode="vector_entry_point")
+    assert isinstance(BatchSim(1, seed=0), BatchSim) and "road" in BatchSim.default_config()
 
 
 def test_gym_env_errors() -> None:

@@ -11,16 +11,16 @@ import enum
 import hashlib
 import json
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac import _sim
 from qcsac._sim import (
     ACTION_SIZE,
     BENCHMARK_VERSION,
     OBSERVATION_FIELDS,
-    BatchSim,
     BatchSnapshot,
     outcome_names,
 )
@@ -40,6 +40,38 @@ __all__ = [
     "default_config",
     "full_config",
 ]
+
+
+def check_count(name: str, value: object) -> None:
+    """A ValueError naming ``name`` for a negative count (Rust's unsigned ints would raise an
+    OverflowError that names nothing); other mistakes are left to Rust's own messages."""
+    if isinstance(value, int) and not isinstance(value, bool) and value < 0:
+        raise ValueError(f"{name} must be at least 1, got {value}")
+
+
+class _CheckedBatchSim(type):
+    """``BatchSim(...)`` checks its counts in Python, then makes the Rust ``BatchSim``
+    (a pyo3 class cannot be subclassed); ``isinstance`` and its static methods are the Rust class's."""
+
+    def __call__(cls, num_envs: int, seed: int | None = None, config: Any = None, *, threads: int | None = None) -> Any:
+        check_count("num_envs", num_envs)
+        check_count("threads", threads)
+        return _sim.BatchSim(num_envs, seed, config, threads=threads)
+
+    def __instancecheck__(cls, instance: object) -> bool:
+        return isinstance(instance, _sim.BatchSim)
+
+    def __getattr__(cls, name: str) -> Any:
+        return getattr(_sim.BatchSim, name)
+
+
+if TYPE_CHECKING:
+    from qcsac._sim import BatchSim
+else:
+
+    class BatchSim(metaclass=_CheckedBatchSim):
+        __doc__ = _sim.BatchSim.__doc__
+
 
 Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
 """What drives a ``BatchSim``: a batch of observations (N, obs_size) float32 → actions (N, 2)
