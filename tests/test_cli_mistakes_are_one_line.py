@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from qcsac import _cli, render
+from qcsac import _cli, demos, render
 from qcsac.demos import __main__ as demos_cli
 from qcsac.extras import MissingExtraError
 
@@ -32,6 +32,7 @@ def one_line_error(capsys: pytest.CaptureFixture[str], status: int | None, prog:
         (["--out", "{tmp}/x.avi"], [".gif or .mp4"]),
         (["--scenario", '{"ego_lane": 9}'], ["ego_lane"]),
         (["--episodes", "0", "--out-dir", "{tmp}/v"], ["--episodes"]),
+        (["--episodes", "3", "--out", "{tmp}/x.gif"], ["--episodes 3", "--out-dir"]),
     ],
 )
 def test_render_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], words: list[str]) -> None:
@@ -69,6 +70,7 @@ def test_missing_optional_package(
         (["--set", "gain_bias"], ["NAME=VALUE"]),
         (["--config", '{"road": {"lanes": 1}}'], ["road.lanes"]),
         (["--out", "{tmp}/d.txt"], [".npz"]),
+        (["--episodes", "0"], ["--episodes must be at least 1, got 0"]),
     ],
 )
 def test_demos_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], words: list[str]) -> None:
@@ -78,6 +80,34 @@ def test_demos_mistakes(tmp_path: Path, capsys: pytest.CaptureFixture[str], args
     status = exit_status(lambda: demos_cli.cli(argv))
     one_line_error(capsys, status, demos_cli.PROG, *words)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_demos_out_onto_an_existing_file_refuses_unless_forced(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "d.npz"
+    out.write_bytes(b"a user's file")
+    status = exit_status(lambda: demos_cli.cli(["--episodes", "1", "--out", str(out), "--num-envs", "1"]))
+    one_line_error(capsys, status, demos_cli.PROG, f"--out {out} exists", "--force")
+    assert out.read_bytes() == b"a user's file"
+    assert demos_cli.cli(["--episodes", "1", "--out", str(out), "--num-envs", "1", "--force"]) == 0
+    assert demos.load(out).num_episodes == 1
+
+
+def test_broken_or_missing_policy_files_are_one_short_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from qcsac import evaluate
+    from qcsac.learn import checkpoint
+
+    run = tmp_path / "run"
+    checkpoint.save_atomic(run / "policy.pt", {"format": 2, "actor": {}})
+    (run / "policy.pt").write_bytes((run / "policy.pt").read_bytes()[:300])  # a torn copy
+    status = evaluate.main([str(run), "--episodes", "1", "--no-oracle"])
+    one_line_error(capsys, status, "python -m qcsac.evaluate", f"{run / 'policy.pt'} is truncated or corrupt")
+    (run / "policy.pt").rename(run / "checkpoint.pt")
+    status = evaluate.main([str(run), "--episodes", "1", "--no-oracle"])
+    one_line_error(
+        capsys, status, "python -m qcsac.evaluate", f"no policy at {run / 'policy.pt'}", str(run / "checkpoint.pt")
+    )
 
 
 def test_interrupt_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:

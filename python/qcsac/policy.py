@@ -20,7 +20,7 @@ import numpy as np
 
 from qcsac._io import warn
 from qcsac.extras import require
-from qcsac.run_folder import policy_path
+from qcsac.run_folder import CHECKPOINT, policy_path
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor
@@ -57,7 +57,9 @@ def policy_file(path: str | Path) -> Path:
     """The file a policy is read from: a run directory's ``policy.pt``, else ``path`` itself."""
     p = policy_path(Path(path))
     if not p.is_file():
-        raise FileNotFoundError(f"no policy at {p}")
+        saved = Path(path) / CHECKPOINT
+        hint = f"; {saved} holds the run's actor: evaluate that file" if saved.is_file() else ""
+        raise FileNotFoundError(f"no policy at {p}{hint}")
     return p
 
 

@@ -82,9 +82,12 @@ def parse_args(argv: list[str] | None = None) -> Any:
         parser.error(f"--out must end in .gif or .mp4, got {args.out.name!r}")
     if args.pixels_per_metre <= 0:
         parser.error("--pixels-per-metre must be positive")
+    if args.out_dir is None and args.episodes > 1:
+        parser.error(
+            f"--episodes {args.episodes} writes one video per episode: give --out-dir DIR instead of --out "
+            "(--out writes one episode)"
+        )
     if args.out_dir is None and args.out is None:
-        if args.episodes > 1:
-            parser.error(f"--episodes {args.episodes} needs --out-dir (--out writes one episode)")
         args.out = Path("runs/episode.gif")
     if args.test_episode is not None:
         if args.test_episode < 0:

@@ -38,6 +38,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=int, default=200, help="episodes to record (default 200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of scenarios and driver (default 0)")
     parser.add_argument("--out", type=Path, required=True, help="demonstration file to write (.npz)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out file (default: refuse)")
     parser.add_argument("--json", type=Path, help="write the summary JSON here")
     parser.add_argument("--minari", type=Path, help="also export a Minari dataset folder here")
     parser.add_argument(
@@ -54,10 +55,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--num-envs", type=int, default=256, help="episodes stepped together (default 256)")
     parser.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
     args = parser.parse_args(argv)
-    if args.episodes < 0:
-        parser.error(f"--episodes must be >= 0, got {args.episodes}")
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
     if args.out.suffix != ".npz":
         parser.error(f"--out must be a .npz file, got {args.out.name!r}")
+    if args.out.exists() and not args.force:
+        parser.error(f"--out {args.out} exists; give --force to replace it")
     return args
 
 

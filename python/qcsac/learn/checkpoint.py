@@ -66,8 +66,8 @@ def load(path: Path) -> dict[str, Any]:
         raise FileNotFoundError(f"no checkpoint at {path}")
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as e:  # torch raises several types for a damaged file
-        raise ValueError(f"{path} is not a readable checkpoint: {e}") from e
+    except Exception as e:  # torch raises several types, with paragraphs of text, for a damaged file
+        raise ValueError(f"{path} is truncated or corrupt (not a readable checkpoint)") from e
     if not isinstance(state, dict) or "format" not in state:
         raise ValueError(f"{path} is not a qcsac checkpoint")
     return state
