@@ -126,6 +126,7 @@ def test_json_and_toml_files_list_argument_sets_and_set_overrides_them(tmp_path:
         (["--file", "{tmp}/bad.json"], ["not JSON"]),
         (["--file", "{tmp}/missing.json"], ["missing.json"]),
         (["--workers", "0"], ["--workers"]),
+        (["--seeds", "1", "-1"], ["seed must be an integer in [0, 2**64), got -1"]),
     ],
 )
 def test_mistakes_are_one_line_and_run_nothing(

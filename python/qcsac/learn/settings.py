@@ -107,6 +107,8 @@ class TrainSettings:
             raise ValueError("--ablation applies to qcsac; use --qnfd/--sddu for the other methods")
         if self.method == "bc" and self.qnfd:
             raise ValueError("QNfD trains critics; BC has none (the paper's Fig. 7b applies only SDDU to BC)")
+        if not 0 <= self.seed < 2**64:
+            raise ValueError(f"seed must be an integer in [0, 2**64), got {self.seed}")
         for name in ("episodes", "num_envs", "hidden", "batch_size", "demo_batch_size", "buffer_size"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)}")
