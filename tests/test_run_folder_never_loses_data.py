@@ -2,12 +2,16 @@
 
 - ``--out`` onto an existing run refuses (naming ``--resume`` and ``--force``); ``--force``
   replaces it whole.
-- ``--resume`` keeps the saved target and settings; a conflicting flag is an error naming it.
+- ``--resume`` keeps the saved target and settings; a conflicting flag, or fewer episodes
+  than the run has trained, is an error naming it, with nothing rewritten.
 - A resume removes stale temporary files, falls back to the previous checkpoint when the
   latest is unreadable (saying so), and TensorBoard drops the events after the checkpoint.
-- Ctrl-C and SIGTERM write a checkpoint and exit with code 2.
+- Ctrl-C and SIGTERM write a checkpoint and exit with code 130, leaving no lock.
 - config.json records the git revision, a dirty flag and sha256 digests of the simulator
-  config and the demo set.
+  config and the demo set (a Minari dataset's by content); a demo set that cannot be read
+  leaves no folder behind.
+- stdout says what the run is, a resume's episode, and ends with the run's summary and the
+  command to run next; ``--json`` writes it for machines.
 - Without a terminal, a status line every ``--status-every`` episodes and each held-out
   evaluation appear on stderr.
 - ``--help`` documents every setting with its default, from the settings' own docstrings.
@@ -106,6 +110,55 @@ def test_resume_keeps_the_target_and_rejects_conflicting_flags(
     assert config["settings"]["episodes"] == 6 and [r["episode"] for r in config["resumes"]] == [len(stopped), 5]
 
 
+def test_resume_with_fewer_episodes_than_trained_is_refused_and_rewrites_nothing(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert train(demo_file, out, "--episodes", "3") == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    capsys.readouterr()
+    assert train_main(["--resume", str(out), "--episodes", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "already trained 3 episodes" in err and "--episodes 3 or more" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_stdout_tells_the_run_and_its_end_and_json_keeps_the_summary(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, summary = tmp_path / "run", tmp_path / "summary.json"
+    flags = ["--episodes", "2", "--eval-every", "2", "--eval-episodes", "2", "--json", str(summary)]
+    assert train(demo_file, out, *flags) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert not any(line.startswith("{") for line in lines), "settings live in config.json, not on stdout"
+    assert str(out / "config.json") in lines[0] and "2 episodes" in lines[0]
+    assert lines[-4].startswith("trained 2 episodes (") and "env steps" in lines[-4]
+    assert lines[-3].startswith("held-out success: ") and "of 2 scenarios (episode 2)" in lines[-3]
+    assert lines[-2] == f"policy: {out / 'policy.pt'}"
+    assert lines[-1] == f"next: python -m qcsac.evaluate {out}"
+    data = json.loads(summary.read_text())
+    assert {"episodes", "env_steps", "updates", "wall_s", "out"} <= set(data)  # what the sweep reads
+    assert data["episodes"] == 2 and data["policy"] == str(out / "policy.pt") and data["held_out_episode"] == 2
+    assert 0.0 <= data["held_out_success_rate"] <= 1.0
+    assert train_main(["--resume", str(out), "--episodes", "3", "--eval-every", "0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == f"resuming from episode 2 (env step {data['env_steps']})"
+    assert sum("resuming" in line for line in lines) == 1
+
+
+def test_a_missing_resume_or_demo_set_is_one_line_without_a_stray_suffix(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert train_main(["--resume", str(tmp_path / "nowhere")]) == 2
+    missing = tmp_path / "nowhere" / "checkpoint.pt"
+    assert capsys.readouterr().err == f"python -m qcsac.train: error: no checkpoint at {missing}\n"
+    out = tmp_path / "run"
+    assert train_main(["--demos", str(tmp_path / "b5"), "--out", str(out), "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.rstrip().endswith("local dataset id)") and str(out) not in err
+    assert not out.exists()
+
+
 def scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # type: ignore[import-untyped]
 
@@ -155,6 +208,7 @@ def test_a_signal_writes_a_checkpoint_and_exits_130(sig: signal.Signals, demo_fi
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert f"{sig.name}: stopped at episode" in err and "Traceback" not in err
+    assert not (out / ".lock").exists()
     saved = checkpoint.load(out / CHECKPOINT_NAME)
     assert saved["counters"]["episodes"] == len(run_metrics(out)) >= 2
 
@@ -171,6 +225,42 @@ def test_config_json_records_provenance(demo_file: Path, tmp_path: Path) -> None
     body = json.dumps({"benchmark": BENCHMARK_VERSION, "config": sim_config}, sort_keys=True)
     assert digests["sim_config_sha256"] == hashlib.sha256(body.encode()).hexdigest() == config_digest(sim_config)
     assert digests["demo_set_sha256"] == hashlib.sha256(demo_file.read_bytes()).hexdigest()
+
+
+def test_minari_demos_by_id_and_by_folder_with_a_content_digest(
+    demo_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pytest.importorskip("minari")
+    pytest.importorskip("h5py")
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    data = demos.load(demo_file)
+    by_id = demos.to_minari(data, dataset_id="qcsac/test/demos-v0")
+    folder = demos.to_minari(data, tmp_path / "exported")
+    digests = []
+    for source, out in (("qcsac/test/demos-v0", tmp_path / "a"), (str(folder), tmp_path / "b")):
+        assert train_main(["--demos", source, "--out", str(out), *TINY, "--episodes", "1"]) == 0
+        recorded = json.loads((out / "config.json").read_text())["digests"]
+        assert recorded["demo_set_path"] == source and recorded["demo_set_digest_of"] == "content"
+        digests.append(recorded["demo_set_sha256"])
+    # The same data exported twice is the same digest, whatever bytes HDF5 wrote.
+    assert digests[0] == digests[1] == data.content_digest() == demos.load(by_id).content_digest()
+    # A folder that is not a dataset: one line, and no run folder left behind.
+    (tmp_path / "empty").mkdir()
+    assert train_main(["--demos", str(tmp_path / "empty"), "--out", str(tmp_path / "c" / "run"), *TINY]) == 2
+    assert not (tmp_path / "c").exists()
+
+
+def test_a_failure_after_the_folder_was_made_leaves_no_folder(
+    demo_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def full_disk(out: Path, config: dict[str, Any]) -> None:
+        raise OSError(28, "No space left on device", str(out / "config.json"))
+
+    monkeypatch.setattr("qcsac.learn.trainer.write_config", full_disk)
+    out = tmp_path / "new" / "run"
+    assert train(demo_file, out, "--episodes", "1") == 2
+    assert capsys.readouterr().err.endswith(f"error: No space left on device: {out / 'config.json'}\n")
+    assert not (tmp_path / "new").exists()
 
 
 def test_status_lines_without_a_terminal(demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -199,8 +199,11 @@ def test_bf16_without_matrix_units_is_refused_unless_forced(
     err = capsys.readouterr().err
     assert "51.3x slower" in err and "--precision fp32" in err and not (tmp_path / "a").exists()
     assert train_main([*base, "--precision", "bf16", "--force-precision", "--out", str(tmp_path / "b")]) == 0
-    # auto measures and picks fp32 here; config.json records the check and the CPU.
+    # auto measures and picks fp32 here, says so once; config.json records the check and the CPU.
+    capsys.readouterr()
     assert train_main([*base, "--precision", "auto", "--out", str(tmp_path / "c")]) == 0
+    chose = [line for line in capsys.readouterr().out.splitlines() if line.startswith("--precision auto")]
+    assert chose == ["--precision auto: fp32 (a bf16 matmul measured 0.02x fp32's speed here)"]
     config = json.loads((tmp_path / "c" / "config.json").read_text())
     assert config["settings"]["precision"] == "fp32"
     assert config["hardware"]["precision_check"]["chose"] == "fp32"

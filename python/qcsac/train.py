@@ -11,8 +11,9 @@ written, a flag that conflicts with a resumed run) is one line on stderr and exi
 status 2, before anything is written. Ctrl-C or SIGTERM writes a checkpoint and exits
 with 130, as every command here does.
 
-One torch thread by default (``--threads``): a run's matmuls are small, and a second
-thread gains ~1.2× on a quiet machine but loses 7-8× when another job holds a core.
+One torch thread per process by default (--threads): a run's matmuls are small. To use
+two cores, run two processes of one thread each: two threads in one process gain ~1.2x
+on a quiet machine and lose 7-8x when another job holds a core.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from typing import Any
 
 from qcsac._cli import INTERRUPTED, Parser, UsageError, json_object, plain, run
 from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
-from qcsac.run_folder import CHECKPOINT, write_summary
+from qcsac.run_folder import CHECKPOINT, POLICY, write_summary
 
 PROG = "python -m qcsac.train"
 SWITCHES = ("qnfd", "sddu", "fer")
@@ -47,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     """Every :class:`TrainSettings` field as an option, its help the field's own docstring."""
     parser = Parser(
         prog=PROG,
-        description=(__doc__ or "").split("\n\n")[0],
+        description="\n\n".join((__doc__ or "").split("\n\n")[0::3]),
         formatter_class=_HelpFormatter,
         epilog=f"With --resume only {', '.join('--' + n.replace('_', '-') for n in RESUMABLE)} may change.",
     )
@@ -78,7 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, help="run directory (default: runs/METHOD-ABLATION-SEED)")
     parser.add_argument("--force", action="store_true", help="replace a run already in --out (default: refuse)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its last checkpoint")
-    parser.add_argument("--json", type=Path, metavar="PATH", help="write the summary here (default: stdout only)")
+    parser.add_argument(
+        "--json", type=Path, metavar="PATH", help="also write the run's summary here as JSON (default: none)"
+    )
     parser.add_argument(
         "--threads", type=int, default=1, help="torch threads (default: 1; see the description for why)"
     )
@@ -171,9 +174,12 @@ def _main(argv: list[str] | None = None) -> int:
     given = {k: v for k, v in vars(args).items() if k in setting_names}
     try:
         trainer = _trainer(args, given)
+    except (FileNotFoundError, FileExistsError):
+        raise  # already one line naming the file
     except OSError as err:  # a folder that cannot be made or written
-        raise UsageError(f"{err.strerror or err}: {err.filename or args.out}") from None
-    print(json.dumps(trainer.settings.to_dict(), sort_keys=True), flush=True)
+        where = err.filename or args.out or args.resume
+        raise UsageError(" ".join(f"{err.strerror or err}: {where}".split())) from None
+    print(opening(trainer), flush=True)
     try:
         summary = trainer.run(progress=True)
     except TrainingDivergedError as e:
@@ -182,11 +188,51 @@ def _main(argv: list[str] | None = None) -> int:
     except TrainingInterruptedError as e:
         print(f"{PROG}: stopped: {e}", file=sys.stderr)
         return INTERRUPTED
-    summary["out"] = str(trainer.out)
-    print(json.dumps(summary))
+    summary |= {
+        "out": str(trainer.out),
+        "policy": str(trainer.out / POLICY),
+        "held_out_episode": None if trainer.last_eval is None else trainer.last_eval[0],
+        "held_out_success_rate": None if trainer.last_eval is None else trainer.last_eval[1],
+    }
+    print(closing(summary, trainer.settings.eval_episodes))
     if args.json is not None:
         write_summary(args.json, summary)
     return 0
+
+
+def opening(trainer: Any) -> str:
+    """What the run is, where it goes, and (once) a resume's episode and auto's precision."""
+    s, out = trainer.settings, trainer.out
+    name = f"{s.method} {s.ablation}" if s.method == "qcsac" else s.method
+    lines = [f"{name}, seed {s.seed}, {s.episodes} episodes in {out} (settings: {out / 'config.json'})"]
+    if trainer.episodes_done:
+        lines.append(f"resuming from episode {trainer.episodes_done} (env step {trainer.env_steps})")
+    check = (trainer.precision_check or {}) if trainer.episodes_done == 0 else {}
+    if "chose" in check:
+        lines.append(
+            f"--precision auto: {check['chose']} "
+            f"(a bf16 matmul measured {check['bf16_speedup']:.2f}x fp32's speed here)"
+        )
+    return "\n".join(lines)
+
+
+def closing(summary: dict[str, Any], eval_episodes: int) -> str:
+    """The run's end in plain lines: what it did, its last held-out score, its policy, what next."""
+    wall = summary["wall_s"]
+    took = f"{wall:.1f} s" if wall < 120 else f"{wall / 60:.1f} min"
+    lines = [
+        f"trained {summary['episodes']} episodes ({summary['env_steps']} env steps, "
+        f"{summary['updates']} gradient steps) in {took}",
+    ]
+    if summary["held_out_success_rate"] is None:
+        lines.append("held-out success: not measured (--eval-every 0)")
+    else:
+        lines.append(
+            f"held-out success: {100 * summary['held_out_success_rate']:.1f}% of {eval_episodes} scenarios "
+            f"(episode {summary['held_out_episode']})"
+        )
+    lines += [f"policy: {summary['policy']}", f"next: python -m qcsac.evaluate {summary['out']}"]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:

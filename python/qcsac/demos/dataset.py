@@ -12,6 +12,7 @@ consistent, or a ``DemoFormatError`` says what is not.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections import Counter
 from dataclasses import dataclass, field
@@ -97,6 +98,19 @@ class DemoDataset:
     def mean_return(self) -> float:
         """Mean episode return (0 for an empty dataset); SDDU's threshold."""
         return float(self.episode_returns.mean()) if self.num_episodes else 0.0
+
+    def content_digest(self) -> str:
+        """sha256 (hex) of the data itself: every array's dtype, shape and values, the
+        outcomes and the settings. Equal datasets have equal digests whatever file they
+        were read from (a ``.npz`` or a Minari export)."""
+        h = hashlib.sha256()
+        for name in (*_STEP_FIELDS, *_EPISODE_FIELDS):
+            array = np.ascontiguousarray(getattr(self, name))
+            h.update(f"{name}:{array.dtype.str}:{array.shape};".encode())
+            h.update(array.tobytes())
+        h.update(json.dumps([str(o) for o in self.episode_outcomes]).encode())
+        h.update(json.dumps(self.settings, sort_keys=True).encode())
+        return h.hexdigest()
 
     def outcome_counts(self) -> dict[str, int]:
         """Episodes per outcome name, every ended outcome listed (zeros included)."""

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._io import file_digest
+from qcsac.demos.dataset import DemoDataset
 from qcsac.learn.hardware import capability
 from qcsac.learn.settings import TrainSettings
 from qcsac.sim import config_digest
@@ -51,22 +52,32 @@ def hardware(threads: int, precision_check: dict[str, Any] | None = None) -> dic
     return capability() | {"torch_threads": threads, "precision_check": precision_check}
 
 
+def demo_source(path: Path, data: DemoDataset) -> dict[str, str]:
+    """Where a run's demonstrations came from: the path (or Minari id) as given and a sha256.
+
+    A ``.npz`` file is digested byte for byte (``sha256sum`` gives the same). A Minari
+    dataset's HDF5 bytes vary between exports of the same data, so it gets the content
+    digest of the arrays it loads to (:meth:`qcsac.demos.DemoDataset.content_digest`)."""
+    if path.is_file():
+        return {"demo_set_path": str(path), "demo_set_sha256": file_digest(path), "demo_set_digest_of": "file"}
+    return {"demo_set_path": str(path), "demo_set_sha256": data.content_digest(), "demo_set_digest_of": "content"}
+
+
 def run_provenance(
     settings: TrainSettings,
     threads: int,
     precision_check: dict[str, Any] | None,
     sim_config: dict[str, Any],
-    demo_path: Path | None,
+    demos_from: dict[str, str] | None,
 ) -> dict[str, Any]:
-    """A new run's ``config.json``."""
+    """A new run's ``config.json`` (``demos_from``: :func:`demo_source`, None without demonstrations)."""
     return {
         "settings": settings.to_dict(),
         "versions": versions(),
         "hardware": hardware(threads, precision_check),
         "digests": {
             "sim_config_sha256": config_digest(sim_config),
-            "demo_set_sha256": None if demo_path is None else file_digest(demo_path),
-            "demo_set_path": None if demo_path is None else str(demo_path),
+            **(demos_from or {"demo_set_sha256": None, "demo_set_path": None}),
         },
     }
 

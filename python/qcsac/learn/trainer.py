@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import shutil
 import signal
 import threading
 import time
@@ -32,7 +33,8 @@ from qcsac.learn import checkpoint
 from qcsac.learn.episodes import EpisodeRecord
 from qcsac.learn.learner import Learner
 from qcsac.learn.progress import Progress, crossed
-from qcsac.learn.provenance import resume_provenance, run_provenance
+from qcsac.learn.provenance import demo_source, resume_provenance, run_provenance
+from qcsac.learn.run_lock import RunLock
 from qcsac.learn.run_log import RunLog
 from qcsac.learn.sddu import initial_mean_return, offer_episode
 from qcsac.learn.settings import TrainSettings, resume_settings
@@ -41,6 +43,7 @@ from qcsac.run_folder import (
     CHECKPOINT,
     EVALS,
     POLICY,
+    RunFolderError,
     append_jsonl,
     prepare_folder,
     record_resume,
@@ -61,8 +64,9 @@ class TrainingInterruptedError(Exception):
     """Ctrl-C or SIGTERM stopped the run after writing a checkpoint."""
 
 
-def load_demo_set(settings: TrainSettings, observation_size: int, action_size: int) -> tuple[DemoSet, Path]:
-    """D from the configured (or built-in) demonstrations, with r̄_epi, and its file."""
+def load_demo_set(settings: TrainSettings, observation_size: int, action_size: int) -> tuple[DemoSet, dict[str, str]]:
+    """D from the configured (or built-in) demonstrations, with r̄_epi, and where it came
+    from (:func:`qcsac.learn.provenance.demo_source`: its path and digest)."""
     from qcsac import demos
 
     path = Path(settings.demos) if settings.demos else demos.builtin_path()
@@ -80,7 +84,14 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
     )
     demo_set.load_originals(rows, len(data.episode_lengths))
     demo_set.mean_return = initial_mean_return(np.asarray(data.episode_returns))
-    return demo_set, path
+    return demo_set, demo_source(path, data)
+
+
+def _make_folder(out: Path) -> Path | None:
+    """Makes ``out`` (with its parents); returns the topmost folder made, None if it existed."""
+    made = next((p for p in reversed((out, *out.parents)) if not p.exists()), None)
+    out.mkdir(parents=True, exist_ok=True)
+    return made
 
 
 def check_device(device: str) -> None:
@@ -106,11 +117,18 @@ class Trainer:
         and demonstrations have been checked. ``threads`` (torch's) and ``precision_check``
         (train's measured bf16 check) are recorded with the CPU in ``config.json``."""
         self.out = out
+        self.precision_check = precision_check
         self.threads = torch.get_num_threads() if threads is None else threads
         if resume is not None:
             if resume["format"] != FORMAT:
                 raise ValueError(f"checkpoint format {resume['format']}, this version reads {FORMAT}")
             settings = resume_settings(resume, dataclasses.asdict(settings))
+            done = int(resume["counters"]["episodes"])
+            if settings.episodes < done:
+                raise RunFolderError(
+                    f"--episodes {settings.episodes}: {out} has already trained {done} episodes; "
+                    f"give --episodes {done} or more to continue it"
+                )
         self.settings = settings
         check_device(settings.device)
         torch.manual_seed(settings.seed)
@@ -119,9 +137,9 @@ class Trainer:
         self.learner = Learner(settings, n_obs, n_act)
         self.replay = ReplayBuffer(settings.buffer_size, n_obs, n_act, settings.device)
         self.demo_set: DemoSet | None = None
-        demo_path = None
+        demos_from = None
         if settings.uses_demos and resume is None:
-            self.demo_set, demo_path = load_demo_set(settings, n_obs, n_act)
+            self.demo_set, demos_from = load_demo_set(settings, n_obs, n_act)
         elif settings.uses_demos:
             self.demo_set = DemoSet(n_obs, n_act, settings.device, appended_capacity=settings.demo_capacity)
         self.obs = self.sim.reset(seed=settings.seed)
@@ -132,18 +150,38 @@ class Trainer:
         self.wall = 0.0
         self.stop_signal: str | None = None
         self.last_eval: tuple[int, float] | None = None
-        if resume is not None:
-            self._load(resume)
-            checkpoint.remove_temporaries(out)
-            record_resume(out, settings.to_dict(), self.episodes_done, resume_provenance(self.threads))
-        else:
-            prepare_folder(out, force)
-            write_config(out, run_provenance(settings, self.threads, precision_check, self.sim.config(), demo_path))
-        self.log = RunLog(
-            out,
-            keep_rows=self.episodes_done if resume is not None else None,
-            keep_steps=self.env_steps if resume is not None else None,
+        provenance = (
+            resume_provenance(self.threads)
+            if resume is not None
+            else run_provenance(settings, self.threads, precision_check, self.sim.config(), demos_from)
         )
+        self._lock = RunLock(out)
+        made = _make_folder(out)
+        try:
+            self._lock.acquire()
+            if resume is not None:
+                self._load(resume)
+                checkpoint.remove_temporaries(out)
+                record_resume(out, settings.to_dict(), self.episodes_done, provenance)
+            else:
+                prepare_folder(out, force)
+                write_config(out, provenance)
+            self.log = RunLog(
+                out,
+                keep_rows=self.episodes_done if resume is not None else None,
+                keep_steps=self.env_steps if resume is not None else None,
+            )
+        except BaseException:
+            self._lock.release()
+            if made is not None:  # nothing of a run that never started is left behind
+                shutil.rmtree(made, ignore_errors=True)
+            raise
+
+    def close(self) -> None:
+        """Closes the logs and gives up the run folder's lock (``run`` does this when it returns)."""
+        if hasattr(self, "log"):
+            self.log.close()
+        self._lock.release()
 
     def run(self, progress: bool = True) -> dict[str, Any]:
         """Trains until ``settings.episodes`` episodes are done; returns the final summary.
@@ -182,7 +220,7 @@ class Trainer:
                         self.save()
         finally:
             shown.close()
-            self.log.close()
+            self.close()
         if self.updates == 0:
             warn(
                 f"{self.out}: no gradient step was taken (learning starts after {s.learning_starts} env steps; "
