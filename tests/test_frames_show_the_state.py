@@ -285,7 +285,7 @@ def test_the_car_is_anti_aliased_and_its_heading_shows_above_the_velocity() -> N
     assert ((blue > 40) & ~pure).sum() > 30
 
 
-def test_hud_shows_return_reward_terms_cross_track_and_the_nearest_obstacle() -> None:
+def test_hud_shows_return_reward_terms_cross_track_and_the_next_obstacle_ahead() -> None:
     from qcsac.topdown import obstacle_gap
 
     hud = Hud(step=3, time=0.15, speed=19.4, side_slip=0.0, yaw_rate=0.0, steer_wheel_angle=0.0,
@@ -298,3 +298,10 @@ def test_hud_shows_return_reward_terms_cross_track_and_the_nearest_obstacle() ->
              "obstacles": np.array([[5.0, -0.5, 9.5, 0.5], [1.0, 4.0, 3.0, 6.0]])}  # fmt: skip
     assert obstacle_gap(scene) == pytest.approx(3.0)
     assert obstacle_gap({"car": scene["car"], "obstacles": np.zeros((0, 4))}) is None
+    # Only what is ahead counts: a box the car has passed is no obstacle, however near;
+    # one beside the car (its far end past the car's rear) still is.
+    behind = np.array([[-9.0, -0.5, -2.5, 0.5]])
+    assert obstacle_gap({"car": scene["car"], "obstacles": behind}) is None
+    assert obstacle_gap({"car": scene["car"], "obstacles": np.vstack([behind, scene["obstacles"]])}) == 3.0
+    beside = np.array([[-3.0, 2.0, 0.0, 3.0]])
+    assert obstacle_gap({"car": scene["car"], "obstacles": np.vstack([behind, beside])}) == pytest.approx(1.0)

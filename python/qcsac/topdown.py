@@ -174,7 +174,7 @@ class Hud:
         ]
 
     def reward_readouts(self, obstacle_gap: float | None) -> list[tuple[str, str]]:
-        """The third row: return so far, the reward terms, cross-track error, nearest obstacle."""
+        """The third row: return so far, the reward terms, cross-track error, the next obstacle ahead."""
         row = []
         if self.episode_return is not None:
             row.append(("return", _signed(self.episode_return)))
@@ -271,12 +271,16 @@ def _draw_car(image: Image.Image, scene: Mapping[str, Any], view: View, pixels: 
 
 
 def obstacle_gap(scene: Mapping[str, Any]) -> float | None:
-    """The distance from the car's footprint corners to the nearest obstacle box [m]; None
-    without obstacles (0 when a corner is inside one)."""
+    """The distance from the car's footprint corners to the nearest obstacle box still ahead
+    [m] (0 when a corner is inside one); None when none is ahead.
+
+    Ahead means down the road (+x): a box whose far end is not yet behind the car's
+    rearmost corner, so one beside the car still counts and one the car has passed does not."""
+    corners = np.asarray(scene["car"], dtype=np.float64)[:, None, :]
     boxes = np.asarray(scene["obstacles"], dtype=np.float64).reshape(-1, 4)
+    boxes = boxes[boxes[:, 2] >= corners[:, 0, 0].min()]
     if not len(boxes):
         return None
-    corners = np.asarray(scene["car"], dtype=np.float64)[:, None, :]
     dx = np.maximum(np.maximum(boxes[None, :, 0] - corners[..., 0], corners[..., 0] - boxes[None, :, 2]), 0.0)
     dy = np.maximum(np.maximum(boxes[None, :, 1] - corners[..., 1], corners[..., 1] - boxes[None, :, 3]), 0.0)
     return float(np.hypot(dx, dy).min())
