@@ -86,6 +86,16 @@ def test_frame_shape_and_car_position(ego_lane: int) -> None:
         assert_car_drawn_where_it_is(frame, env.unwrapped.sim.scene(0, last_step=True))  # type: ignore[attr-defined]
 
 
+def test_the_readme_states_the_default_frame_size() -> None:
+    sim = BatchSim(1, seed=0, threads=1)
+    sim.reset(seed=0)
+    height, width, _ = draw_scene(sim.scene(0)).shape
+    road = draw_scene(sim.scene(0), View(hud=False)).shape[0]
+    readme = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    stated = f"A frame ({width:,} × {height} px by default: the road {road} px high over the HUD's {height - road})"
+    assert stated in readme
+
+
 def test_car_moves_across_the_frame_with_its_lane() -> None:
     rows = []
     for lane in (0, 2):

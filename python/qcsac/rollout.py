@@ -2,8 +2,9 @@
 
 ``python -m qcsac.rollout --episodes 200 --seed 0`` runs the zero-input and the
 uniform random driver for that many episodes each (env i of one ``BatchSim`` plays
-episode i) and prints how the episodes ended. With no input at least 80% should spin
-or leave the road (docs/benchmark.md, scenario): a learner has something to fix. ``--gif-dir`` also
+episode i) and prints how the episodes ended. With no input every episode fails: of 200
+(seed 0) 60% spin or leave the road and 40% collide first (docs/benchmark.md, scenario,
+measures 1,000: 58%/42%), so a learner has something to fix. ``--gif-dir`` also
 records one episode of each driver.
 """
 

@@ -306,7 +306,7 @@ def _draw_panel(
     draw: ImageDraw.ImageDraw, view: View, top: int, hud: Hud | None, time: float, gap: float | None = None
 ) -> None:
     """The readouts on the panel's first row, the two action bars on its second, the
-    return, reward terms, cross-track error and nearest obstacle on its third."""
+    return, reward terms, cross-track error and the next obstacle ahead on its third."""
     unit = view.pixels_per_metre
     size = max(10, round(1.6 * unit))
     pad = round(0.8 * unit)

@@ -9,7 +9,8 @@ imperfection off, ``--config JSON`` overrides simulator settings. ``--minari DIR
 also writes a Minari copy at DIR; ``--minari-id ID`` names it (default
 qcsac/OversteerAvoidance/demos-v2) and, without ``--minari``, puts it in Minari's own
 datasets folder, where ``minari.load_dataset(ID)`` and ``minari list local`` find it.
-Everything is checked before anything is written.
+Everything is checked before anything is written: an existing ``--out`` file is replaced
+only with ``--force``, and ``--episodes`` must be at least 1.
 """
 
 from __future__ import annotations
