@@ -230,7 +230,8 @@ def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
     text = capsys.readouterr().out
     assert ":data:" not in text and "``" not in text and "--threads" in text
     # "--threads ... see the description for why": the description says why.
-    assert "see the description for why" in text and "run two processes of one thread each" in " ".join(text.split())
+    flat = " ".join(text.split())
+    assert "see the description for why" in flat and "run two processes of one thread each" in flat
 
 
 def test_evaluate_takes_a_run_folder_its_policy_and_its_checkpoint(demo_file: Path, tmp_path: Path) -> None:
