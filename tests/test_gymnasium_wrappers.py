@@ -126,3 +126,42 @@ def test_observation_bounds_are_honest() -> None:
         gym.wrappers.RescaleObservation(
             env, np.float32(-1.0), np.float32(1.0)
         )  # refuses, rather than squashing β … to a constant
+
+
+FAR = {"kick_impulse": 0.0, "obstacles": [{"distance": 2000.0, "lane": 0}], "ego_lane": 1}
+"""No kick and the only obstacle out of reach: the car runs straight until the episode times out."""
+
+
+def test_the_episode_limit_is_the_specs_and_the_time_limit_agrees_with_the_simulator() -> None:
+    from qcsac.sim import episode_steps
+
+    assert gym.spec(ENV_ID).max_episode_steps == episode_steps() == 600
+    env = gym.make(ENV_ID)
+    assert isinstance(env, gym.wrappers.TimeLimit) and env.spec is not None and env.spec.max_episode_steps == 600
+    for _ in range(2):  # the wrapper's count restarts with each episode, as the simulator's does
+        env.reset(seed=0, options={"scenario": FAR})
+        steps, terminated, truncated = 0, False, False
+        while not (terminated or truncated) and steps < 601:
+            _, _, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+            steps += 1
+        assert (steps, terminated, truncated, info["outcome"]) == (600, False, True, "timeout")
+    # A config with another limit: the number to give gymnasium, and both truncate together.
+    short = {"termination": {"timeout": 1.0}}
+    env = gym.make(ENV_ID, config=short, max_episode_steps=episode_steps(short))
+    env.reset(seed=0, options={"scenario": FAR})
+    ends = [env.step(np.zeros(2, dtype=np.float32))[2:] for _ in range(20)]
+    assert [t for t, _, _ in ends] == [False] * 20 and [u for _, u, _ in ends] == [False] * 19 + [True]
+    assert ends[-1][2]["outcome"] == "timeout"
+
+
+def test_the_vector_env_takes_the_specs_limit_and_refuses_another() -> None:
+    envs = make(AutoresetMode.SAME_STEP)
+    assert envs.spec is not None and envs.spec.max_episode_steps == 600 and envs.unwrapped.max_episode_steps == 600
+    envs.reset(seed=0, options={"scenario": FAR})
+    steps, terminated, truncated = 0, np.zeros(N, bool), np.zeros(N, bool)
+    while not (truncated.any() or terminated.any()) and steps < 601:
+        _, _, terminated, truncated, info = envs.step(np.zeros((N, 2), dtype=np.float32))
+        steps += 1
+    assert steps == 600 and truncated.all() and not terminated.any() and list(info["outcome"]) == ["timeout"] * N
+    with pytest.raises(ValueError, match="max_episode_steps 100: this env's episodes end at step 600"):
+        make(AutoresetMode.NEXT_STEP, max_episode_steps=100)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import enum
 import hashlib
 import json
+import math
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -38,6 +39,7 @@ __all__ = [
     "Policy",
     "config_digest",
     "default_config",
+    "episode_steps",
     "full_config",
 ]
 
@@ -136,6 +138,14 @@ def default_config() -> dict[str, Any]:
 def full_config(overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The full settings that ``overrides`` of :func:`default_config` make (validated by Rust)."""
     return BatchSim(1, seed=0, config=overrides, threads=1).config()
+
+
+def episode_steps(config: Mapping[str, Any] | None = None) -> int:
+    """The steps an episode lasts at most: it times out once its time reaches
+    ``termination.timeout`` (to within 1e-9 s), one ``timing.control_dt`` a step; 600 by
+    default. ``config`` holds overrides, or is already full."""
+    full = full_config(config)
+    return int(math.ceil((full["termination"]["timeout"] - 1e-9) / full["timing"]["control_dt"]))
 
 
 def config_digest(config: Mapping[str, Any] | None = None) -> str:

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
+from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome, episode_steps
 from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observations = NDArray[np.float32]
@@ -71,6 +71,7 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         render_mode: str | None = None,
         threads: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
@@ -82,6 +83,15 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         self.render_mode = render_mode
         self._config = config
         self._sim = BatchSim(num_envs, config=config, threads=threads)
+        # make_vec passes the spec's max_episode_steps; the simulator truncates on its own,
+        # so any other number would be a limit this env silently ignores.
+        limit = episode_steps(self._sim.config())
+        if max_episode_steps is not None and max_episode_steps != limit:
+            raise ValueError(
+                f"max_episode_steps {max_episode_steps}: this env's episodes end at step {limit} "
+                "(termination.timeout / timing.control_dt); change that in config instead"
+            )
+        self.max_episode_steps = limit
         self.num_envs = num_envs
         self.single_observation_space = observation_space(self._sim)
         self.single_action_space = action_space()
