@@ -145,7 +145,9 @@ def episode_steps(config: Mapping[str, Any] | None = None) -> int:
     ``termination.timeout`` (to within 1e-9 s), one ``timing.control_dt`` a step; 600 by
     default. ``config`` holds overrides, or is already full."""
     full = full_config(config)
-    return int(math.ceil((full["termination"]["timeout"] - 1e-9) / full["timing"]["control_dt"]))
+    timeout: float = full["termination"]["timeout"]
+    control_dt: float = full["timing"]["control_dt"]
+    return math.ceil((timeout - 1e-9) / control_dt)
 
 
 def config_digest(config: Mapping[str, Any] | None = None) -> str:
