@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac import _sim
 from qcsac._sim import (
     ACTION_SIZE,
     BENCHMARK_VERSION,
@@ -26,6 +25,7 @@ from qcsac._sim import (
     outcome_names,
 )
 from qcsac._sim import REWARD_TERMS as _REWARD_TERMS
+from qcsac._sim import BatchSim as _RustBatchSim
 
 __all__ = [
     "ACTION_SIZE",
@@ -58,13 +58,13 @@ class _CheckedBatchSim(type):
     def __call__(cls, num_envs: int, seed: int | None = None, config: Any = None, *, threads: int | None = None) -> Any:
         check_count("num_envs", num_envs)
         check_count("threads", threads)
-        return _sim.BatchSim(num_envs, seed, config, threads=threads)
+        return _RustBatchSim(num_envs, seed, config, threads=threads)
 
     def __instancecheck__(cls, instance: object) -> bool:
-        return isinstance(instance, _sim.BatchSim)
+        return isinstance(instance, _RustBatchSim)
 
     def __getattr__(cls, name: str) -> Any:
-        return getattr(_sim.BatchSim, name)
+        return getattr(_RustBatchSim, name)
 
 
 if TYPE_CHECKING:
@@ -72,7 +72,7 @@ if TYPE_CHECKING:
 else:
 
     class BatchSim(metaclass=_CheckedBatchSim):
-        __doc__ = _sim.BatchSim.__doc__
+        __doc__ = _RustBatchSim.__doc__
 
 
 Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
