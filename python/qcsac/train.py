@@ -46,9 +46,11 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
 def build_parser() -> argparse.ArgumentParser:
     """Every :class:`TrainSettings` field as an option, its help the field's own docstring."""
+    paragraphs = (__doc__ or "").strip().split("\n\n")
     parser = Parser(
         prog=PROG,
-        description="\n\n".join((__doc__ or "").split("\n\n")[0::3]),
+        # The first paragraph and the last (why one thread), which --threads' help points to.
+        description=f"{paragraphs[0]}\n\n{paragraphs[-1]}",
         formatter_class=_HelpFormatter,
         epilog=f"With --resume only {', '.join('--' + n.replace('_', '-') for n in RESUMABLE)} may change.",
     )
@@ -194,7 +196,7 @@ def _main(argv: list[str] | None = None) -> int:
         "held_out_episode": None if trainer.last_eval is None else trainer.last_eval[0],
         "held_out_success_rate": None if trainer.last_eval is None else trainer.last_eval[1],
     }
-    print(closing(summary, trainer.settings.eval_episodes))
+    print(closing(summary, trainer.settings))
     if args.json is not None:
         write_summary(args.json, summary)
     return 0
@@ -216,7 +218,7 @@ def opening(trainer: Any) -> str:
     return "\n".join(lines)
 
 
-def closing(summary: dict[str, Any], eval_episodes: int) -> str:
+def closing(summary: dict[str, Any], settings: TrainSettings) -> str:
     """The run's end in plain lines: what it did, its last held-out score, its policy, what next."""
     wall = summary["wall_s"]
     took = f"{wall:.1f} s" if wall < 120 else f"{wall / 60:.1f} min"
@@ -225,10 +227,10 @@ def closing(summary: dict[str, Any], eval_episodes: int) -> str:
         f"{summary['updates']} gradient steps) in {took}",
     ]
     if summary["held_out_success_rate"] is None:
-        lines.append("held-out success: not measured (--eval-every 0)")
+        lines.append(f"held-out success: not measured (--eval-every {settings.eval_every})")
     else:
         lines.append(
-            f"held-out success: {100 * summary['held_out_success_rate']:.1f}% of {eval_episodes} scenarios "
+            f"held-out success: {100 * summary['held_out_success_rate']:.1f}% of {settings.eval_episodes} scenarios "
             f"(episode {summary['held_out_episode']})"
         )
     lines += [f"policy: {summary['policy']}", f"next: python -m qcsac.evaluate {summary['out']}"]
