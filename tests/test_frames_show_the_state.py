@@ -86,6 +86,16 @@ def test_frame_shape_and_car_position(ego_lane: int) -> None:
         assert_car_drawn_where_it_is(frame, env.unwrapped.sim.scene(0, last_step=True))  # type: ignore[attr-defined]
 
 
+def test_the_readme_states_the_default_frame_size() -> None:
+    sim = BatchSim(1, seed=0, threads=1)
+    sim.reset(seed=0)
+    height, width, _ = draw_scene(sim.scene(0)).shape
+    road = draw_scene(sim.scene(0), View(hud=False)).shape[0]
+    readme = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    stated = f"A frame ({width:,} × {height} px by default: the road {road} px high over the HUD's {height - road})"
+    assert stated in readme
+
+
 def test_car_moves_across_the_frame_with_its_lane() -> None:
     rows = []
     for lane in (0, 2):
@@ -283,7 +293,7 @@ def test_the_car_is_anti_aliased_and_its_heading_shows_above_the_velocity() -> N
     assert ((blue > 40) & ~pure).sum() > 30
 
 
-def test_hud_shows_return_reward_terms_cross_track_and_the_nearest_obstacle() -> None:
+def test_hud_shows_return_reward_terms_cross_track_and_the_next_obstacle_ahead() -> None:
     from qcsac.topdown import obstacle_gap
 
     hud = Hud(step=3, time=0.15, speed=19.4, side_slip=0.0, yaw_rate=0.0, steer_wheel_angle=0.0,
@@ -296,3 +306,10 @@ def test_hud_shows_return_reward_terms_cross_track_and_the_nearest_obstacle() ->
              "obstacles": np.array([[5.0, -0.5, 9.5, 0.5], [1.0, 4.0, 3.0, 6.0]])}  # fmt: skip
     assert obstacle_gap(scene) == pytest.approx(3.0)
     assert obstacle_gap({"car": scene["car"], "obstacles": np.zeros((0, 4))}) is None
+    # Only what is ahead counts: a box the car has passed is no obstacle, however near;
+    # one beside the car (its far end past the car's rear) still is.
+    behind = np.array([[-9.0, -0.5, -2.5, 0.5]])
+    assert obstacle_gap({"car": scene["car"], "obstacles": behind}) is None
+    assert obstacle_gap({"car": scene["car"], "obstacles": np.vstack([behind, scene["obstacles"]])}) == 3.0
+    beside = np.array([[-3.0, 2.0, 0.0, 3.0]])
+    assert obstacle_gap({"car": scene["car"], "obstacles": np.vstack([behind, beside])}) == pytest.approx(1.0)

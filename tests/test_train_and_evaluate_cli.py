@@ -198,8 +198,11 @@ def test_bf16_without_matrix_units_is_refused_unless_forced(
     err = capsys.readouterr().err
     assert "51.3x slower" in err and "--precision fp32" in err and not (tmp_path / "a").exists()
     assert train_main([*base, "--precision", "bf16", "--force-precision", "--out", str(tmp_path / "b")]) == 0
-    # auto measures and picks fp32 here; config.json records the check and the CPU.
+    # auto measures and picks fp32 here, says so once; config.json records the check and the CPU.
+    capsys.readouterr()
     assert train_main([*base, "--precision", "auto", "--out", str(tmp_path / "c")]) == 0
+    chose = [line for line in capsys.readouterr().out.splitlines() if line.startswith("--precision auto")]
+    assert chose == ["--precision auto: fp32 (a bf16 matmul measured 0.02x fp32's speed here)"]
     config = json.loads((tmp_path / "c" / "config.json").read_text())
     assert config["settings"]["precision"] == "fp32"
     assert config["hardware"]["precision_check"]["chose"] == "fp32"
@@ -224,6 +227,9 @@ def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
     assert train_main(["--help"]) == 0
     text = capsys.readouterr().out
     assert ":data:" not in text and "``" not in text and "--threads" in text
+    # "--threads ... see the description for why": the description says why.
+    flat = " ".join(text.split())
+    assert "see the description for why" in flat and "run two processes of one thread each" in flat
 
 
 def test_evaluate_takes_a_run_folder_its_policy_and_its_checkpoint(demo_file: Path, tmp_path: Path) -> None:

@@ -11,9 +11,10 @@ from __future__ import annotations
 import enum
 import hashlib
 import json
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,11 +23,11 @@ from qcsac._sim import (
     ACTION_SIZE,
     BENCHMARK_VERSION,
     OBSERVATION_FIELDS,
-    BatchSim,
     BatchSnapshot,
     outcome_names,
 )
 from qcsac._sim import REWARD_TERMS as _REWARD_TERMS
+from qcsac._sim import BatchSim as _RustBatchSim
 
 __all__ = [
     "ACTION_SIZE",
@@ -48,8 +49,41 @@ __all__ = [
     "Policy",
     "config_digest",
     "default_config",
+    "episode_steps",
     "full_config",
 ]
+
+
+def check_count(name: str, value: object) -> None:
+    """A ValueError naming ``name`` for a negative count (Rust's unsigned ints would raise an
+    OverflowError that names nothing); other mistakes are left to Rust's own messages."""
+    if isinstance(value, int) and not isinstance(value, bool) and value < 0:
+        raise ValueError(f"{name} must be at least 1, got {value}")
+
+
+class _CheckedBatchSim(type):
+    """``BatchSim(...)`` checks its counts in Python, then makes the Rust ``BatchSim``
+    (a pyo3 class cannot be subclassed); ``isinstance`` and its static methods are the Rust class's."""
+
+    def __call__(cls, num_envs: int, seed: int | None = None, config: Any = None, *, threads: int | None = None) -> Any:
+        check_count("num_envs", num_envs)
+        check_count("threads", threads)
+        return _RustBatchSim(num_envs, seed, config, threads=threads)
+
+    def __instancecheck__(cls, instance: object) -> bool:
+        return isinstance(instance, _RustBatchSim)
+
+    def __getattr__(cls, name: str) -> Any:
+        return getattr(_RustBatchSim, name)
+
+
+if TYPE_CHECKING:
+    from qcsac._sim import BatchSim
+else:
+
+    class BatchSim(metaclass=_CheckedBatchSim):
+        __doc__ = _RustBatchSim.__doc__
+
 
 Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
 """What drives a ``BatchSim``: a batch of observations (N, obs_size) float32 → actions (N, 2)
@@ -208,6 +242,16 @@ def default_config() -> dict[str, Any]:
 def full_config(overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The full settings that ``overrides`` of :func:`default_config` make (validated by Rust)."""
     return BatchSim(1, seed=0, config=overrides, threads=1).config()
+
+
+def episode_steps(config: Mapping[str, Any] | None = None) -> int:
+    """The steps an episode lasts at most: it times out once its time reaches
+    ``termination.timeout`` (to within 1e-9 s), one ``timing.control_dt`` a step; 600 by
+    default. ``config`` holds overrides, or is already full."""
+    full = full_config(config)
+    timeout: float = full["termination"]["timeout"]
+    control_dt: float = full["timing"]["control_dt"]
+    return math.ceil((timeout - 1e-9) / control_dt)
 
 
 def config_digest(config: Mapping[str, Any] | None = None) -> str:
