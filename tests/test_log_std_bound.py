@@ -38,7 +38,8 @@ def test_an_untrained_actor_starts_narrow_when_squashed_and_wide_when_clipped() 
     sigma = {}
     for bound in ("squash", "clip"):
         torch.manual_seed(0)
-        sigma[bound] = float(Actor(OBS, ACT, 128, log_std_bound=bound).distribution(obs)[1].exp().median())
+        with torch.no_grad():
+            sigma[bound] = float(Actor(OBS, ACT, 128, log_std_bound=bound).distribution(obs)[1].exp().median())
     # Squashed, a head output of 0 is log σ = −1.5 (σ ≈ 0.22); clipped, it is log σ = 0 (σ = 1).
     assert 0.1 < sigma["squash"] < 0.4 and 0.6 < sigma["clip"] < 1.6
     assert math.exp(LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN)) == pytest.approx(0.2231, abs=1e-4)

@@ -85,7 +85,7 @@ def test_extras() -> None:
     assert extras["drive"] == {"pygame"}
     assert "minari" in extras["minari"]
     assert {"imageio-ffmpeg", "moviepy"} <= extras["video"]
-    assert extras["study"] == {"matplotlib", "rliable", "ray", "pandas"}
+    assert extras["study"] == {"matplotlib", "rliable", "scipy", "ray", "pandas"}
     others = set().union(*(v for k, v in extras.items() if k != "dev"))
     assert others <= extras["dev"], "dev holds every extra"
     assert {"pytest", "mypy", "ruff", "commonroad-vehicle-models"} <= extras["dev"]

@@ -9,15 +9,17 @@ batch size or thread count.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from qcsac._version import __version__
 from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
 from qcsac.demos.demonstrator import Demonstrator, draw_episode
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.sim import OUTCOME_LABELS, BatchSim, FirstEpisodes
+from qcsac.sim import OUTCOME_LABELS, Act, BatchSim, FirstEpisodes
 
 
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
@@ -73,14 +75,31 @@ def _run_wave(
     config: dict[str, Any] | None,
     threads: int | None,
 ) -> list[Episode]:
-    """Drives one batch of pinned scenarios until each has ended once."""
-    n = len(scenarios)
-    sim = BatchSim(n, seed=0, config=config, threads=threads)
-    driver = Demonstrator(settings, sim.config(), n)
+    """Drives one batch of pinned scenarios with the demonstrator until each has ended once."""
+
+    def drive(sim: BatchSim, obs: NDArray[np.float32]) -> Act:
+        driver = Demonstrator(settings, sim.config(), len(scenarios))
+        driver.start(np.arange(len(scenarios)), obs, [draw_episode(settings, rng, driver.max_steps) for rng in rngs])
+        return lambda o, _: np.clip(driver.act(o), -1.0, 1.0)
+
+    return record_first_episodes(scenarios, drive, config, threads)
+
+
+def record_first_episodes(
+    scenarios: list[dict[str, Any]],
+    driver: Callable[[BatchSim, NDArray[np.float32]], Act],
+    config: dict[str, Any] | None = None,
+    threads: int | None = None,
+) -> list[Episode]:
+    """Plays each pinned scenario once on one batch and records its episode.
+
+    ``driver(sim, obs)``, called once on the reset batch, gives the actions of every step.
+    An ended env restarts its pinned scenario at once; only its first run is kept. The
+    demonstrator's waves and the oracle's demonstrations (its succeeding action sequences
+    played back) are both recorded here."""
+    sim = BatchSim(len(scenarios), seed=0, config=config, threads=threads)
     obs = sim.reset(scenarios=scenarios)
-    driver.start(np.arange(n), obs, [draw_episode(settings, rng, driver.max_steps) for rng in rngs])
-    # An ended env restarts its pinned scenario at once; only its first run is kept.
-    played = FirstEpisodes(sim, obs, lambda o, _: np.clip(driver.act(o), -1.0, 1.0))
+    played = FirstEpisodes(sim, obs, driver(sim, obs))
     observations, actions, rewards = [], [], []
     for step in played:
         observations.append(step.obs)
@@ -95,5 +114,5 @@ def _run_wave(
             rewards=reward_steps[: lengths[k], k],
             outcome=OUTCOME_LABELS[outcomes[k]],
         )
-        for k in range(n)
+        for k in range(len(scenarios))
     ]

@@ -249,7 +249,8 @@ def _success_matrix(runs: list[RunRecord]) -> np.ndarray | None:
     tests = [r.test for r in runs]
     if not tests or any(t is None or "episode_outcomes" not in t for t in tests):
         return None
-    return np.array([[o == "success" for o in t["episode_outcomes"]] for t in tests if t is not None], dtype=float)
+    won = Outcome.SUCCESS.label
+    return np.array([[o == won for o in t["episode_outcomes"]] for t in tests if t is not None], dtype=float)
 
 
 def paired_tests(groups: dict[str, list[RunRecord]]) -> list[dict[str, Any]]:
