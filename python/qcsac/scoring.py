@@ -147,10 +147,20 @@ def score(
     summary["episode_outcomes"] = [x.label for x in outcomes]
     summary["episode_returns"] = [round(float(r), 4) for r in returns]
     if labels is not None:
-        found, labels_path = labels
-        split = split_by_avoidability(outcomes, found.avoidable)
-        summary["oracle"] = split | {"labels": str(labels_path), "labels_budget": found.budget}
+        summary["oracle"] = oracle_split(outcomes, labels)
     return summary, outcomes
+
+
+def oracle_split(outcomes: list[Outcome], labels: tuple[Any, Path]) -> dict[str, Any]:
+    """A score's ``oracle`` section: :func:`split_by_avoidability` under ``labels`` (the
+    oracle's labels and their file), with the file, the search's budget and any policy-label
+    files merged in (``qcsac.oracle.policy_labels``)."""
+    found, labels_path = labels
+    split = split_by_avoidability(outcomes, found.avoidable)
+    split |= {"labels": str(labels_path), "labels_budget": found.budget}
+    if found.merged:
+        split["policy_labels"] = found.merged
+    return split
 
 
 def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None) -> dict[str, Any]:

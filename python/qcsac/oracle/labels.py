@@ -46,6 +46,9 @@ BANK_CHUNK = 48
 """Scenarios whose bank candidates share one batch."""
 
 Progress = Callable[[str], None]
+LABEL_METHODS = ("bank", "cem", "policy")
+"""How an avoidable label was found: the search's two stages, or a committed policy's success."""
+POLICY_LABELS_SUFFIX = ".policies.json"
 
 
 @dataclass
@@ -61,6 +64,9 @@ class Label:
     """(steps, 2) the actions that succeed."""
     final_obs_sha256: str | None = None
     """Digest of the observation the successful step reached (float32 bytes)."""
+    source: dict[str, Any] | None = None
+    """For method "policy": which run's policy drove it, its digest, and the commit that
+    recorded it (``qcsac.oracle.policy_labels``)."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form; actions as float32 values, which JSON round-trips exactly."""
@@ -73,13 +79,23 @@ class Label:
                 "final_obs_sha256": self.final_obs_sha256,
                 "actions": [[float(a), float(b)] for a, b in self.actions],
             }
+            if self.source is not None:
+                d["source"] = self.source
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Label:
         """A label from ``to_dict`` output."""
         actions = np.asarray(d["actions"], dtype=np.float32).reshape(-1, 2) if d["avoidable"] else None
-        return cls(d["episode"], d["scenario"], d["avoidable"], d.get("method"), actions, d.get("final_obs_sha256"))
+        return cls(
+            d["episode"],
+            d["scenario"],
+            d["avoidable"],
+            d.get("method"),
+            actions,
+            d.get("final_obs_sha256"),
+            d.get("source"),
+        )
 
 
 @dataclass
@@ -91,6 +107,16 @@ class Labels:
     budget: dict[str, Any]
     labels: list[Label]
     timing: dict[str, float] = field(default_factory=dict)
+    merged: list[str] = field(default_factory=list)
+    """The policy-label files merged into these labels (none in a search's own file)."""
+
+    def with_policy_labels(self, extra: Sequence[Label], path: Path) -> Labels:
+        """These labels with each of ``extra`` in place of a not-found label of the same episode."""
+        labels = list(self.labels)
+        for label in extra:
+            if label.episode < len(labels) and not labels[label.episode].avoidable:
+                labels[label.episode] = label
+        return Labels(self.seed, self.config_digest, self.budget, labels, self.timing, [*self.merged, str(path)])
 
     @property
     def avoidable(self) -> NDArray[np.bool_]:
@@ -106,7 +132,7 @@ class Labels:
             "avoidable": int(self.avoidable.sum()),
             "not_found": int(n - self.avoidable.sum()),
             "avoidable_fraction": float(self.avoidable.mean()) if n else 0.0,
-            "by_method": {m: methods.count(m) for m in ("bank", "cem")},
+            "by_method": {m: methods.count(m) for m in LABEL_METHODS},
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -124,7 +150,7 @@ class Labels:
 
     def first(self, episodes: int) -> Labels:
         """The labels of test episodes 0 … episodes − 1 (scenario k is the same for any count)."""
-        return Labels(self.seed, self.config_digest, self.budget, self.labels[:episodes], self.timing)
+        return Labels(self.seed, self.config_digest, self.budget, self.labels[:episodes], self.timing, self.merged)
 
     def save(self, path: Path) -> None:
         """Writes the file atomically (a reader never sees half a file); ``.gz``: gzipped."""
@@ -175,11 +201,12 @@ def cache_path(config: dict[str, Any], seed: int, episodes: int, cem_settings: c
     return cache_dir() / f"oracle-{_cache_key(config, cem_settings)}-seed{seed}-n{episodes}.json"
 
 
-def find_labels(
+def find_search_labels(
     seed: int, episodes: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None
 ) -> tuple[Labels, Path] | None:
-    """Labels that cover ``qcsac.evaluate``'s first ``episodes`` test scenarios of ``seed`` and
-    this config (the cache, then the package's), cut to those episodes, with their file; or None."""
+    """The search's labels that cover ``qcsac.evaluate``'s first ``episodes`` test scenarios
+    of ``seed`` and this config (the cache, then the package's), cut to those episodes,
+    with their file; or None."""
     key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings())
     pattern = re.compile(rf"oracle-{key}-seed{seed}-n(\d+)\.json(\.gz)?")
     found = []
@@ -192,6 +219,43 @@ def find_labels(
         return None
     path = min(found, key=lambda item: item[0])[1]
     return load_labels(path).first(episodes), path
+
+
+def policy_labels_path(labels_path: Path) -> Path:
+    """The policy-label file that goes with the search's label file ``labels_path``."""
+    name = labels_path.name.removesuffix(".gz").removesuffix(".json")
+    return labels_path.with_name(name + POLICY_LABELS_SUFFIX)
+
+
+def load_policy_labels(path: Path, labels: Labels) -> list[Label]:
+    """The labels of a policy-label file, which must be of ``labels``' simulator and seed."""
+    try:
+        d = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path}: not a readable policy-label file ({e})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a policy-label file of format {FORMAT}")
+    if d["config_digest"] != labels.config_digest or d["seed"] != labels.seed:
+        raise ValueError(f"{path}: policy labels of another simulator or seed than the search's labels")
+    return [Label.from_dict(x) for x in d["labels"]]
+
+
+def find_labels(
+    seed: int, episodes: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None
+) -> tuple[Labels, Path] | None:
+    """:func:`find_search_labels`, with the policies' labels of the same scenarios merged
+    in (``qcsac.oracle.policy_labels``: from the cache, then the package's); or None."""
+    found = find_search_labels(seed, episodes, overrides, cem_settings)
+    if found is None:
+        return None
+    labels, path = found
+    key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings())
+    for folder in (cache_dir(), PACKAGED_DIR):
+        for extra in (
+            sorted(folder.glob(f"oracle-{key}-seed{seed}-n*{POLICY_LABELS_SUFFIX}")) if folder.is_dir() else []
+        ):
+            labels = labels.with_policy_labels(load_policy_labels(extra, labels), extra)
+    return labels, path
 
 
 def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides: dict[str, Any] | None) -> Labels:
@@ -309,7 +373,7 @@ def label_scenarios(
             if res.actions is not None:
                 found[i] = Label(i, scenarios[i], True, "cem", res.actions, None)
     labels = [f or Label(i, scenarios[i], False) for i, f in enumerate(found)]
-    _fill_digests(labels, overrides, threads)
+    fill_digests(labels, overrides, threads)
     total = time.perf_counter() - t0
     return Labels(
         seed,
@@ -340,7 +404,7 @@ def replay(
     return played.outcome[:n], steps[:n], played.final_obs[:n]
 
 
-def _fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None) -> None:
+def fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None) -> None:
     """Replays every avoidable label: it must succeed on its last action; records the final digest."""
     avoidable = [label for label in labels if label.avoidable]
     outcome, steps, final = replay(avoidable, overrides, threads)

@@ -35,6 +35,52 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed})
 
 
+def relabel(runs: list[RunRecord], episodes: int, seed: int) -> None:
+    """Recomputes each scored run's oracle split from its per-episode outcomes under the
+    labels as they are now (the search's, with the policies' merged in); no episode is
+    replayed. A score whose split is unchanged is left alone."""
+    from qcsac.oracle.labels import labels_for
+    from qcsac.scoring import oracle_split
+    from qcsac.sim import Outcome
+
+    by_label = {o.label: o for o in Outcome}
+    for r in runs:
+        if r.test is None:
+            continue
+        found = labels_for(None, episodes, seed, r.settings.get("config") or None)
+        if found is None:
+            continue
+        split = oracle_split([by_label[o] for o in r.test["episode_outcomes"]], found)
+        if r.test.get("oracle") != split:
+            write_json(r.path / score_file_name(seed, episodes), r.test | {"oracle": split})
+            print(
+                f"relabelled {r.name}: {split['success_among_avoidable']:.1%} among {split['avoidable']}",
+                file=sys.stderr,
+            )
+
+
+def prove_labels(runs: list[RunRecord], episodes: int, seed: int, folder: Path, threads: int | None) -> Path:
+    """Writes into ``folder`` the policy labels of these runs' successes in scenarios the
+    search found no way through (``qcsac.oracle.policy_labels``); returns the file."""
+    from qcsac.oracle.labels import find_search_labels, policy_labels_path
+    from qcsac.oracle.policy_labels import policy_successes, save_policy_labels
+    from qcsac.policy import load_policy
+
+    if any(r.settings.get("config") for r in runs):
+        raise UsageError("--policy-labels takes runs of the default simulator config only")
+    found = find_search_labels(seed, episodes)
+    if found is None:
+        raise UsageError(f"no oracle labels of {episodes} test scenarios of seed {seed}: python -m qcsac.oracle first")
+    labels, path = found
+    scored = [r.path for r in runs if r.test is not None]
+    extra = policy_successes(labels, scored, load_policy, episodes, seed, threads)
+    out = folder / policy_labels_path(path).name
+    save_policy_labels(out, labels, extra)
+    for label in extra:
+        print(f"test episode {label.episode}: avoidable, proved by {(label.source or {}).get('run')}", file=sys.stderr)
+    return out
+
+
 def parse_where(pairs: list[str]) -> dict[str, str]:
     """``KEY=VALUE`` filters as a dict."""
     where = {}
@@ -144,6 +190,18 @@ def _main(argv: list[str] | None = None) -> int:
         metavar="DIR",
         help="write the paper's Table I (table1.md) and Fig. 7a-c (fig7*.png) from these runs into DIR",
     )
+    parser.add_argument(
+        "--policy-labels",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="label as avoidable, into DIR, the scenarios the oracle found no way through and a scored run solves",
+    )
+    parser.add_argument(
+        "--relabel",
+        action="store_true",
+        help="recompute every score's oracle split under the labels as they are now (no replay)",
+    )
     args = parser.parse_args(argv)
     episodes = args.evaluate if args.evaluate is not None else args.episodes
     if episodes < 1:
@@ -161,6 +219,11 @@ def _main(argv: list[str] | None = None) -> int:
                 )
             elif r.test is None:
                 evaluate_run(r, episodes, args.eval_seed, args.threads)
+        runs = select(load_runs(args.root, args.eval_seed, episodes), where)
+    if args.policy_labels is not None:
+        print(f"policy labels: {prove_labels(runs, episodes, args.eval_seed, args.policy_labels, args.threads)}")
+    if args.relabel:
+        relabel(runs, episodes, args.eval_seed)
         runs = select(load_runs(args.root, args.eval_seed, episodes), where)
     groups = group_runs(runs, args.by)
     summaries = summarize_groups(groups)
