@@ -86,6 +86,7 @@ EVERY_SETTING: dict[str, Any] = {
     "learning_starts": 64, "target_entropy": -1.5, "initial_alpha": 0.5, "bc_lambda": 0.2,
     "bc_action_clip": 0.99, "fer_scale": 0.25, "demos": "d.npz", "demo_capacity": 10, "eval_every": 5,
     "eval_episodes": 3, "checkpoint_every": 4, "status_every": 2, "config": {"road": {"friction": 1.0}},
+    "log_std_bound": "clip",
 }  # fmt: skip
 """A value other than the default for every setting (the method apart: an ablation is QC-SAC's)."""
 
