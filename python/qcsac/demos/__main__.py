@@ -26,7 +26,7 @@ from qcsac._io import write_json
 from qcsac.demos.generate import generate
 from qcsac.demos.minari_export import DEFAULT_DATASET_ID, check_dataset_id, minari_root, to_minari
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.demos.storage import save
+from qcsac.demos.storage import save, target_problem, written
 from qcsac.extras import require
 from qcsac.sim import BatchSim
 
@@ -58,10 +58,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
-    if args.out.suffix != ".npz":
-        parser.error(f"--out must be a .npz file, got {args.out.name!r}")
-    if args.out.exists() and not args.force:
-        parser.error(f"--out {args.out} exists; give --force to replace it")
+    if (problem := target_problem(args.out, args.force)) is not None:
+        parser.error(problem)
     return args
 
 
@@ -103,12 +101,7 @@ def _main(argv: list[str] | None = None) -> int:
     minari = minari_target(args)
     dataset = generate(args.episodes, args.seed, settings, args.config, num_envs=args.num_envs, threads=args.threads)
     save(args.out, dataset)
-    summary = {
-        **dataset.summary(),
-        "mean_steps": dataset.num_steps / max(dataset.num_episodes, 1),
-        "mean_return": dataset.mean_return,
-        "out": str(args.out),
-    }
+    summary = written(dataset, args.out)
     if minari is not None:
         summary["minari"] = str(to_minari(dataset, minari[0], minari[1]))
         summary["minari_id"] = minari[1]

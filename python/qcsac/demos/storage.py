@@ -56,6 +56,26 @@ _MEMBERS = (
 )
 
 
+def target_problem(out: Path, force: bool) -> str | None:
+    """What is wrong with writing a demonstration file to ``out`` (a command's ``--out``,
+    replaced only with ``--force``), or None."""
+    if out.suffix != ".npz":
+        return f"--out must be a .npz file, got {out.name!r}"
+    if out.exists() and not force:
+        return f"--out {out} exists; give --force to replace it"
+    return None
+
+
+def written(dataset: DemoDataset, out: Path) -> dict[str, Any]:
+    """A command's summary of the demonstration file it wrote to ``out``."""
+    return {
+        **dataset.summary(),
+        "mean_steps": dataset.num_steps / max(dataset.num_episodes, 1),
+        "mean_return": dataset.mean_return,
+        "out": str(out),
+    }
+
+
 def save(path: str | os.PathLike[str], dataset: DemoDataset) -> Path:
     """Writes ``dataset`` to ``path`` atomically; returns the path."""
     target = Path(path)

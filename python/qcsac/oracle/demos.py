@@ -28,6 +28,7 @@ from qcsac._io import write_json
 from qcsac.demos import DemoDataset, save
 from qcsac.demos.dataset import from_episodes
 from qcsac.demos.generate import record_first_episodes, versions
+from qcsac.demos.storage import target_problem, written
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import Label, Progress, budget, label_scenarios, stderr_progress
 from qcsac.sim import Act, BatchSim, Outcome, full_config
@@ -116,22 +117,12 @@ def _main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
     if args.seed < 0:
         parser.error(f"--seed must be at least 0, got {args.seed}")
-    if args.out.suffix != ".npz":
-        parser.error(f"--out must be a .npz file, got {args.out.name!r}")
-    if args.out.exists() and not args.force:
-        parser.error(f"--out {args.out} exists; give --force to replace it")
+    if (problem := target_problem(args.out, args.force)) is not None:
+        parser.error(problem)
     dataset = oracle_demos(args.episodes, args.seed, threads=args.threads, say=stderr_progress)
     save(args.out, dataset)
     source = dataset.settings
-    summary = {
-        **dataset.summary(),
-        "mean_steps": dataset.num_steps / dataset.num_episodes,
-        "mean_return": dataset.mean_return,
-        "scenarios_searched": source["scenarios_searched"],
-        "not_found": source["not_found"],
-        "methods": source["methods"],
-        "out": str(args.out),
-    }
+    summary = written(dataset, args.out) | {k: source[k] for k in ("scenarios_searched", "not_found", "methods")}
     if args.json is not None:
         write_json(args.json, summary)
     print(json.dumps(summary, indent=2))
