@@ -19,6 +19,7 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     """Scores the run's last policy on the test scenarios (``qcsac.scoring.score``, with the
     oracle's labels where they exist) into its folder, noting the episodes it had trained
     and the weights' digest. A file of that name the study did not write is refused."""
+    from qcsac.learn.hardware import capability
     from qcsac.oracle.labels import labels_for
     from qcsac.policy import load_policy
     from qcsac.scoring import score
@@ -32,7 +33,10 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None)
     config = run_.settings.get("config") or None
     labels = labels_for(None, episodes, seed, config)
     summary, _ = score(load_policy(run_.path), run_.path, episodes, seed, config, threads, labels)
-    write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed})
+    # The CPU matters to the returns, not the outcomes (docs/learners.md, reproducibility).
+    scored_on = {k: v for k, v in capability().items() if k in ("cpu", "torch_cpu_capability")}
+    write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed,
+                               "scored_on": scored_on})  # fmt: skip
 
 
 def relabel(runs: list[RunRecord], episodes: int, seed: int) -> None:
