@@ -8,6 +8,9 @@
 - Temperature: J(α) = E_B_RL[−α (log π(ã|s) + H̄)].
 - Target critics: θ̄ ← τθ + (1 − τ)θ̄.
 
+With ``update_path="fused"`` the same step is computed by :mod:`qcsac.learn.fused`
+(hand-derived gradients, no autograd); the code below is the ``eager`` path.
+
 With ``precision="bf16"`` the network passes of the update run on bf16 copies of the
 weights (:mod:`qcsac.learn.precision`); everything else, acting included, is fp32.
 """
@@ -21,6 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from qcsac.learn import fused
 from qcsac.learn.networks import Actor, TwinCritic
 from qcsac.learn.precision import MasterWeights, bf16_passes
 from qcsac.learn.qco import l1_per_row, q_compared_weight, qco_bc_loss
@@ -71,6 +75,9 @@ class Learner:
     def update(self, rl: Batch | None, demo: Batch | None) -> None:
         """One gradient step on B_RL (``rl``) and B_BC (``demo``)."""
         s = self.settings
+        if s.update_path == "fused":
+            self._accumulate(*fused.update(self, rl, demo))
+            return
         if not s.uses_critics:
             if demo is None:
                 raise ValueError("BC needs a demonstration batch")

@@ -1,0 +1,264 @@
+"""The gradient step with hand-derived gradients (``update_path="fused"``, docs/learners.md).
+
+The same losses, gradients, optimiser steps and noise draws as :meth:`Learner.update`
+(``update_path="eager"``), to floating-point round-off (``tests/test_fused_update.py``),
+computed without autograd. What that removes, measured at width 128 (docs/learners.md):
+
+- the autograd graph: no backward nodes, saved-tensor bookkeeping or gradient zeroing, and
+  the chain rule through the squashing and the log-density is a handful of fused formulas
+  (d log π/d pre = 2·tanh(pre) instead of softplus's backward, and so on);
+- passes: the actor runs once per step, on s′ of the critic batch, the actor batch (and
+  BC-SAC's demonstrations) together; the actor's weights do not change between its uses;
+- work autograd does for nothing: the actor loss reaches the frozen critics only through
+  B_RL's rows (QCO's weight C is a constant), so their backward runs on those rows alone,
+  and of the critics' first layer only the action columns' input gradient is formed;
+- ReLU in place on the layer outputs, whose backward masks by the kept output.
+
+Like the eager step in fp32, the passes read the fp32 parameters; the bf16 copies are the
+eager path's (``precision="bf16"`` requires ``update_path="eager"``).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import torch
+
+from qcsac.learn.networks import LOG_STD_MAX, LOG_STD_MIN, Actor, TwinCritic, _gaussian_log_prob, _tanh_log_det
+from qcsac.learn.qco import q_compared_weight
+from qcsac.learn.qnfd import critic_batch
+from qcsac.learn.settings import TrainSettings
+from qcsac.learn.transitions import Batch
+
+_HALF_RANGE = 0.5 * (LOG_STD_MAX - LOG_STD_MIN)
+_relu_backward = torch.ops.aten.threshold_backward
+
+
+class Parts(Protocol):
+    """What the fused step reads and writes of a learner (:class:`qcsac.learn.learner.Learner`)."""
+
+    @property
+    def settings(self) -> TrainSettings: ...
+    @property
+    def actor(self) -> Actor: ...
+    @property
+    def critic(self) -> TwinCritic: ...
+    @property
+    def critic_target(self) -> TwinCritic: ...
+    @property
+    def log_alpha(self) -> torch.Tensor: ...
+    @property
+    def actor_optim(self) -> torch.optim.Optimizer: ...
+    @property
+    def critic_optim(self) -> torch.optim.Optimizer: ...
+    @property
+    def alpha_optim(self) -> torch.optim.Optimizer: ...
+    @property
+    def generator(self) -> torch.Generator: ...
+
+
+class _ActorPass(NamedTuple):
+    """One forward of the actor with what its backward needs, all rows."""
+
+    x: torch.Tensor  # scaled observations
+    h1: torch.Tensor
+    h2: torch.Tensor
+    mean: torch.Tensor
+    log_std: torch.Tensor
+    squash: torch.Tensor  # tanh of the raw log-std output
+
+
+class _CriticPass(NamedTuple):
+    """One forward of both critics: the input and both hidden layers, (2, rows, ·)."""
+
+    x: torch.Tensor  # (rows, obs + act), shared by both critics
+    h1: torch.Tensor
+    h2: torch.Tensor
+    q: torch.Tensor  # (2, rows)
+
+
+def _actor_forward(actor: Actor, obs: torch.Tensor) -> _ActorPass:
+    w1, b1, w2, b2, wh, bh = actor.parameters()
+    x = obs / actor.scaler.scale
+    h1 = torch.addmm(b1, x, w1.t()).clamp_min_(0.0)
+    h2 = torch.addmm(b2, h1, w2.t()).clamp_min_(0.0)
+    mean, raw = torch.addmm(bh, h2, wh.t()).chunk(2, dim=-1)
+    squash = torch.tanh(raw)
+    log_std = LOG_STD_MIN + _HALF_RANGE * (squash + 1.0)
+    return _ActorPass(x, h1, h2, mean, log_std, squash)
+
+
+def _actor_grads(actor: Actor, p: _ActorPass, rows: slice, g_mean: torch.Tensor, g_log_std: torch.Tensor) -> None:
+    """Sets the actor's gradients from those of its mean and log-std on ``rows``."""
+    w1, b1, w2, b2, wh, bh = actor.parameters()
+    g_raw = g_log_std.mul_(_HALF_RANGE * (1.0 - p.squash[rows].square()))
+    g_out = torch.cat([g_mean, g_raw], dim=-1)
+    h1, h2 = p.h1[rows], p.h2[rows]
+    wh.grad, bh.grad = g_out.t() @ h2, g_out.sum(0)
+    g2 = _relu_backward(g_out @ wh, h2, 0.0)
+    w2.grad, b2.grad = g2.t() @ h1, g2.sum(0)
+    g1 = _relu_backward(g2 @ w2, h1, 0.0)
+    w1.grad, b1.grad = g1.t() @ p.x[rows], g1.sum(0)
+
+
+def _critic_forward(critic: TwinCritic, obs: torch.Tensor, action: torch.Tensor) -> _CriticPass:
+    (w1, w2, w3), (b1, b2, b3) = critic.weights, critic.biases
+    x = torch.cat([obs / critic.scaler.scale, action], dim=-1)
+    h1 = torch.baddbmm(b1, x.unsqueeze(0).expand(2, -1, -1), w1).clamp_min_(0.0)
+    h2 = torch.baddbmm(b2, h1, w2).clamp_min_(0.0)
+    return _CriticPass(x, h1, h2, torch.baddbmm(b3, h2, w3).squeeze(-1))
+
+
+def _critic_grads(critic: TwinCritic, p: _CriticPass, g_q: torch.Tensor) -> None:
+    """Sets the critics' gradients from those of their Q values, (2, rows)."""
+    (w1, w2, w3), (b1, b2, b3) = critic.weights, critic.biases
+    g3 = g_q.unsqueeze(-1)
+    w3.grad, b3.grad = torch.bmm(p.h2.transpose(1, 2), g3), g3.sum(1, keepdim=True)
+    g2 = _relu_backward(g3 * w3.transpose(1, 2), p.h2, 0.0)
+    w2.grad, b2.grad = torch.bmm(p.h1.transpose(1, 2), g2), g2.sum(1, keepdim=True)
+    g1 = _relu_backward(torch.bmm(g2, w2.transpose(1, 2)), p.h1, 0.0)
+    w1.grad, b1.grad = torch.matmul(p.x.t(), g1), g1.sum(1, keepdim=True)
+
+
+def _min_q_action_grad(critic: TwinCritic, p: _CriticPass, rows: slice, g_min: torch.Tensor, act: int) -> torch.Tensor:
+    """d/da of Σ g_min·min(Q_1, Q_2) over ``rows``, the critics held fixed, (rows, act):
+    only the first layer's action columns are multiplied back."""
+    w1, w2, w3 = critic.weights
+    which = p.q[:, rows].argmin(dim=0, keepdim=True)
+    g_q = torch.zeros_like(p.q[:, rows]).scatter_(0, which, g_min.unsqueeze(0))
+    g2 = _relu_backward(g_q.unsqueeze(-1) * w3.transpose(1, 2), p.h2[:, rows], 0.0)
+    g1 = _relu_backward(torch.bmm(g2, w2.transpose(1, 2)), p.h1[:, rows], 0.0)
+    return torch.bmm(g1, w1[:, -act:, :].transpose(1, 2)).sum(0)
+
+
+def _sample(p: _ActorPass, rows: slice, generator: torch.Generator) -> tuple[torch.Tensor, ...]:
+    """Noise, std, action and log π of a reparameterised sample on ``rows`` (as ``Actor.sample``)."""
+    mean, log_std = p.mean[rows], p.log_std[rows]
+    std = log_std.exp()
+    noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+    pre = mean + std * noise
+    action = torch.tanh(pre)
+    return noise, std, action, _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+
+
+_PLAIN_ADAM = {"amsgrad": False, "weight_decay": 0.0, "maximize": False, "fused": True, "decoupled_weight_decay": False}
+
+
+def _step(*optimizers: torch.optim.Optimizer) -> None:
+    """The optimisers' steps as one call of the fused Adam kernel that ``Adam.step`` calls
+    (the same arithmetic: one step more, then the kernel), without its Python bookkeeping.
+    An optimiser's first step (no state yet) or a group of other settings takes ``step()``."""
+    lists: tuple[list[torch.Tensor], ...] = ([], [], [], [], [])
+    hyper = None
+    for optimizer in optimizers:
+        for group in optimizer.param_groups:
+            states = [optimizer.state.get(p) for p in group["params"]]
+            key = (group["lr"], *group["betas"], group["eps"])
+            plain = all(group.get(k, v) == v for k, v in _PLAIN_ADAM.items())
+            if not plain or not all(states) or hyper not in (None, key) or isinstance(group["lr"], torch.Tensor):
+                optimizer.step()
+                continue
+            hyper = key
+            for p, state in zip(group["params"], states):
+                assert state is not None
+                for out, value in zip(lists, (p, p.grad, state["exp_avg"], state["exp_avg_sq"], state["step"])):
+                    out.append(value)
+    if hyper is None:
+        return
+    params, grads, exp_avgs, exp_avg_sqs, steps = lists
+    lr, beta1, beta2, eps = hyper
+    torch._foreach_add_(steps, 1)
+    torch._fused_adam_(
+        params, grads, exp_avgs, exp_avg_sqs, [], steps,
+        lr=lr, beta1=beta1, beta2=beta2, weight_decay=0.0, eps=eps, amsgrad=False, maximize=False,
+    )  # fmt: skip
+
+
+@torch.no_grad()
+def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Tensor, ...]:
+    """One gradient step; returns the statistics of :data:`qcsac.learn.learner.STAT_NAMES`."""
+    s = parts.settings
+    actor, critic = parts.actor, parts.critic
+    zero = torch.zeros(())
+    if not s.uses_critics:
+        if demo is None:
+            raise ValueError("BC needs a demonstration batch")
+        p = _actor_forward(actor, demo.obs)
+        k, a = p.mean.shape
+        mean_action = torch.tanh(p.mean)
+        loss = (mean_action - demo.action).abs().mean(dim=-1).mean()
+        g_mean = (mean_action - demo.action).sign_().mul_((1.0 - mean_action.square()) / (k * a))
+        _actor_grads(actor, p, slice(None), g_mean, torch.zeros_like(p.log_std))
+        _step(parts.actor_optim)
+        return zero, loss, zero, zero, zero
+    if rl is None:
+        raise ValueError(f"{s.method} needs a replay batch")
+    log_alpha = parts.log_alpha
+    alpha = log_alpha.exp()
+    qco_demo = demo if s.uses_qco else None
+    bc_demo = demo if s.method == "bcsac" else None
+    if s.method == "bcsac" and demo is None:
+        raise ValueError("BC-SAC needs a demonstration batch")
+
+    # One actor pass: s′ of the critic batch, then the actor batch, then BC-SAC's s_E.
+    batch = critic_batch(rl, demo, s.uses_qnfd)
+    n, m = len(batch), len(rl)
+    actor_obs = [rl.obs] if qco_demo is None else [rl.obs, qco_demo.obs]
+    bc_obs = [] if bc_demo is None else [bc_demo.obs]
+    p = _actor_forward(actor, torch.cat([batch.next_obs, *actor_obs, *bc_obs]))
+    r = sum(len(o) for o in actor_obs)
+    pi_rows, bc_rows = slice(n, n + r), slice(n + r, None)
+
+    # Critics: target y from the target critics (one pass also giving QCO's Q⁻(s_d, a_d)).
+    _, _, next_action, next_log_prob = _sample(p, slice(0, n), parts.generator)
+    target_obs, target_action = batch.next_obs, next_action
+    if qco_demo is not None:
+        target_obs = torch.cat([target_obs, qco_demo.obs])
+        target_action = torch.cat([target_action, qco_demo.action])
+    q_target = _critic_forward(parts.critic_target, target_obs, target_action).q.min(dim=0).values
+    y = batch.reward + s.gamma * (1.0 - batch.done) * (q_target[:n] - alpha * next_log_prob)
+    c = _critic_forward(critic, batch.obs, batch.action)
+    error = c.q - y.unsqueeze(0)
+    critic_loss = error.square().mean(dim=1).sum()
+    _critic_grads(critic, c, error.mul_(2.0 / n))
+    _step(parts.critic_optim)
+
+    # Actor through the updated, frozen critics.
+    noise, std, action, log_prob = _sample(p, pi_rows, parts.generator)
+    c_pi = _critic_forward(critic, actor_obs[0] if len(actor_obs) == 1 else torch.cat(actor_obs), action)
+    q_pi = c_pi.q.min(dim=0).values
+    actor_loss = (alpha * log_prob[:m] - q_pi[:m]).mean()
+    g_action = torch.zeros_like(action)
+    g_action[:m] = _min_q_action_grad(critic, c_pi, slice(0, m), torch.full_like(q_pi[:m], -1.0 / m), action.shape[1])
+    mean_c = nonzero_c = zero
+    if qco_demo is not None:
+        weight = q_compared_weight(q_target[n:], q_pi[m:])
+        diff = action[m:] - qco_demo.action
+        actor_loss = actor_loss + (weight * diff.abs().mean(dim=-1)).mean()
+        g_action[m:] = diff.sign_().mul_(weight.unsqueeze(-1) / diff.numel())
+        mean_c, nonzero_c = weight.mean(), (weight > 0).float().mean()
+    # Through a = tanh(pre), pre = μ + σε and log π (d log π/d pre = 2·tanh(pre)).
+    g_log_prob = torch.zeros_like(log_prob)
+    g_log_prob[:m] = alpha / m
+    g_log_prob = g_log_prob.unsqueeze(-1)
+    g_pre = g_action.mul_(1.0 - action.square()).add_(2.0 * action * g_log_prob)
+    g_log_std = g_pre * std * noise - g_log_prob
+    g_mean = g_pre
+    if bc_demo is not None:
+        # −λ·mean log π(a_E|s_E): d log π/dμ = ε/σ and d log π/d log σ = ε² − 1, ε = (atanh a_E − μ)/σ.
+        mean_d, log_std_d = p.mean[bc_rows], p.log_std[bc_rows]
+        pre_d = torch.atanh(bc_demo.action.clamp(-s.bc_action_clip, s.bc_action_clip))
+        std_d = log_std_d.exp()
+        noise_d = (pre_d - mean_d) / std_d
+        demo_log_prob = _gaussian_log_prob(noise_d, log_std_d) - _tanh_log_det(pre_d)
+        actor_loss = actor_loss - s.bc_lambda * demo_log_prob.mean()
+        g = -s.bc_lambda / len(bc_demo)
+        g_mean = torch.cat([g_mean, noise_d / std_d * g])
+        g_log_std = torch.cat([g_log_std, (noise_d.square() - 1.0) * g])
+    _actor_grads(actor, p, slice(n, None), g_mean, g_log_std)
+    # Temperature: ∂/∂log α of −mean(log α·(log π + H̄)); stepped with the actor.
+    log_alpha.grad = -(log_prob[:m] + s.target_entropy).mean()
+    _step(parts.actor_optim, parts.alpha_optim)
+
+    torch._foreach_lerp_(list(parts.critic_target.parameters()), list(critic.parameters()), s.tau)
+    return critic_loss, actor_loss, alpha, mean_c, nonzero_c

@@ -1,0 +1,115 @@
+"""The fused gradient step (``update_path="fused"``) is the eager one to round-off.
+
+Two learners with the same seed, one per path, take the same updates on the same fixed
+batches: every method and ablation, three consecutive updates (Adam past its first step).
+Losses, statistics, every gradient, every new parameter, the target critics, log α and
+the sampling generator's state must agree: to 1e-9 in float64, where only the order of
+the arithmetic differs, and to fp32 round-off in float32, the training dtype.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import torch
+
+from qcsac.learn.learner import Learner
+from qcsac.learn.settings import TrainSettings
+from qcsac.learn.transitions import Batch
+
+OBS, ACT, HIDDEN = 10, 2, 16
+SCALE = np.linspace(0.5, 5.0, OBS).astype(np.float32)
+
+CASES: dict[str, dict[str, object]] = {
+    "sac": {"method": "sac"},
+    "sac+qnfd": {"method": "sac", "qnfd": True},
+    "qcsac-full": {"method": "qcsac", "ablation": "full"},
+    "qcsac-no-qnfd": {"method": "qcsac", "ablation": "no-qnfd"},
+    "qcsac-none": {"method": "qcsac", "ablation": "none"},
+    "bcsac": {"method": "bcsac"},
+    "bcsac+qnfd": {"method": "bcsac", "qnfd": True},
+    "bc": {"method": "bc"},
+}
+TOLERANCES = {torch.float64: (1e-9, 1e-12), torch.float32: (2e-4, 2e-6)}
+"""(rtol, atol) per dtype; fp32's allow a few ulps of the losses' scale through Adam's
+first steps, which divide a gradient by its own magnitude."""
+
+
+@pytest.fixture(params=[torch.float64, torch.float32], ids=["float64", "float32"])
+def dtype(request: pytest.FixtureRequest) -> Iterator[torch.dtype]:
+    previous = torch.get_default_dtype()
+    torch.set_default_dtype(request.param)
+    try:
+        yield request.param
+    finally:
+        torch.set_default_dtype(previous)
+
+
+def make_batch(n: int, g: torch.Generator) -> Batch:
+    done = torch.zeros(n)
+    done[::3] = 1.0
+    scale = torch.as_tensor(SCALE, dtype=torch.get_default_dtype())
+    return Batch(
+        torch.rand(n, OBS, generator=g) * scale * 2,
+        torch.rand(n, ACT, generator=g) * 1.998 - 0.999,  # beyond BC-SAC's clip at ±0.997 too
+        torch.randn(n, generator=g),
+        torch.rand(n, OBS, generator=g) * scale * 2,
+        done,
+    )
+
+
+def learners(case: dict[str, object]) -> tuple[Learner, Learner]:
+    pair = []
+    for path in ("eager", "fused"):
+        settings = TrainSettings(**case, hidden=HIDDEN, seed=7, update_path=path)  # type: ignore[arg-type]
+        learner = Learner(settings, OBS, ACT, obs_scale=SCALE)
+        with torch.no_grad():
+            learner.log_alpha.fill_(math.log(0.3))
+        pair.append(learner)
+    return pair[0], pair[1]
+
+
+def close(actual: torch.Tensor, expected: torch.Tensor, tol: tuple[float, float], what: str) -> None:
+    torch.testing.assert_close(
+        actual.detach(), expected.detach(), rtol=tol[0], atol=tol[1], msg=lambda m: f"{what}: {m}"
+    )
+
+
+def assert_same(eager: Learner, fused: Learner, tol: tuple[float, float], what: str) -> None:
+    optims = {"actor": (eager.actor_optim, fused.actor_optim), "critic": (eager.critic_optim, fused.critic_optim)}
+    for name in ("actor", "critic", "critic_target"):
+        for (k, a), b in zip(getattr(eager, name).named_parameters(), getattr(fused, name).parameters()):
+            close(b, a, tol, f"{what} {name}.{k}")
+            if name in optims and a.grad is not None:
+                close(b.grad, a.grad, tol, f"{what} {name}.{k} gradient")
+                eager_optim, fused_optim = optims[name]
+                close(fused_optim.state[b]["exp_avg"], eager_optim.state[a]["exp_avg"], tol, f"{what} {name}.{k} m")
+    close(fused.log_alpha, eager.log_alpha, tol, f"{what} log α")
+    assert torch.equal(fused.generator.get_state(), eager.generator.get_state()), f"{what}: noise drawn differently"
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_fused_updates_equal_the_eager_ones(name: str, dtype: torch.dtype) -> None:
+    eager, fused = learners(CASES[name])
+    tol = TOLERANCES[dtype]
+    data = torch.Generator().manual_seed(3)
+    for step in (1, 2, 3):
+        rl, demo = make_batch(24, data), make_batch(18, data)
+        for learner in (eager, fused):
+            learner.update(rl if learner.settings.uses_critics else None, demo)
+        assert_same(eager, fused, tol, f"update {step}")
+    a, b = eager.read_stats(), fused.read_stats()
+    for k in a:
+        assert b[k] == pytest.approx(a[k], rel=tol[0], abs=tol[1]), f"statistic {k}"
+    if CASES[name].get("method") == "qcsac":
+        assert 0.0 < a["nonzero_c"] < 1.0, "the batches must exercise both sides of C's max(·, 0)"
+
+
+def test_fused_path_is_fp32_only() -> None:
+    with pytest.raises(ValueError, match="update_path fused computes in fp32"):
+        TrainSettings(update_path="fused", precision="bf16")
+    with pytest.raises(ValueError, match="update_path must be one of"):
+        TrainSettings(update_path="compiled")
