@@ -13,7 +13,17 @@ of whole training runs (simulator, replay sampling and update) summed over a 2-r
 at torch's default threads. Stacked seeds (several seeds' networks in one batched pass)
 are not implemented, so that axis is reported as such.
 
-``python -m qcsac.bench.learner [--seconds S] [--precision fp32 bf16] [--json PATH]``.
+The update paths (``--update-paths``, docs/learners.md, Update path): per width, QC-SAC's
+eager and fused steps and a 512×256×256 fp32 matmul, measured in interleaved rounds (eager,
+fused, matmul, eager, …) at one torch thread, quiet and with a busy loop on another core;
+each round's updates/s both by the wall clock and by this process's CPU time (which a
+shared machine's other jobs do not inflate), and the fraction of the matmul's rate that
+the update reaches: FLOPs per update (torch's profiler, counted on the eager step, so that
+work the fused step leaves out counts for it) × updates/s ÷ the matmul's FLOP/s, medians
+of the per-round figures. The machine's load average is recorded with them.
+
+``python -m qcsac.bench.learner [--seconds S] [--precision fp32 bf16] [--json PATH]``;
+``python -m qcsac.bench.learner --update-paths [--rounds N] [--json PATH]`` for the paths alone.
 """
 
 from __future__ import annotations
@@ -33,8 +43,9 @@ import numpy as np
 import torch
 
 from qcsac._io import write_json
+from qcsac.learn.hardware import MATMUL, cpu_model
 from qcsac.learn.learner import Learner
-from qcsac.learn.settings import PRECISIONS, TrainSettings
+from qcsac.learn.settings import PRECISIONS, UPDATE_PATHS, TrainSettings
 from qcsac.learn.transitions import Batch
 
 OBS, ACT = 98, 2
@@ -55,9 +66,17 @@ def _random_batch(n: int, g: torch.Generator) -> Batch:
 class _UpdateRate:
     """Updates/s of one :class:`Learner` on fixed random batches, measurable repeatedly."""
 
-    def __init__(self, method: str, width: int, batch: int, device: str, precision: str) -> None:
+    def __init__(
+        self, method: str, width: int, batch: int, device: str, precision: str, update_path: str = "eager"
+    ) -> None:
         settings = TrainSettings(
-            method=method, hidden=width, batch_size=batch, learning_starts=batch, device=device, precision=precision
+            method=method,
+            hidden=width,
+            batch_size=batch,
+            learning_starts=batch,
+            device=device,
+            precision=precision,
+            update_path=update_path,
         )
         self.learner = Learner(settings, OBS, ACT)
         g = torch.Generator().manual_seed(0)
@@ -75,6 +94,113 @@ class _UpdateRate:
         if self.device == "cuda":
             torch.cuda.synchronize()
         return count / (time.perf_counter() - start)
+
+    def measure_both(self, seconds: float) -> tuple[float, float]:
+        """Updates/s by the wall clock and by this process's CPU time (CPU only)."""
+        count, start, cpu = 0, time.perf_counter(), time.process_time()
+        while time.perf_counter() - start < seconds or count < 5:
+            self.learner.update(self.rl, self.demo)
+            count += 1
+        return count / (time.perf_counter() - start), count / (time.process_time() - cpu)
+
+    def flops(self, updates: int = 5) -> float:
+        """FLOPs of one update, as torch's profiler counts them (its matmuls)."""
+        from torch.profiler import ProfilerActivity, profile
+
+        with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
+            for _ in range(updates):
+                self.learner.update(self.rl, self.demo)
+        return float(sum(e.flops for e in prof.key_averages())) / updates
+
+
+def _matmul_rates(seconds: float) -> tuple[float, float]:
+    """GFLOP/s of the 512×256×256 fp32 product, by the wall clock and by CPU time."""
+    m, k, n = MATMUL
+    gen = torch.Generator().manual_seed(0)
+    a, b = torch.randn(m, k, generator=gen), torch.randn(k, n, generator=gen)
+    torch.mm(a, b)
+    count, start, cpu = 0, time.perf_counter(), time.process_time()
+    while time.perf_counter() - start < seconds or count < 20:
+        torch.mm(a, b)
+        count += 1
+    flop = 2 * m * k * n * count / 1e9
+    return flop / (time.perf_counter() - start), flop / (time.process_time() - cpu)
+
+
+_BUSY_LOOP = "import torch\ntorch.set_num_threads(1)\na = torch.randn(512, 256)\nwhile True:\n    a @ a.T"
+
+
+def _median_range(values: list[float], digits: int) -> dict[str, Any]:
+    return {
+        "median": round(statistics.median(values), digits),
+        "range": [round(min(values), digits), round(max(values), digits)],
+    }
+
+
+def update_paths(
+    widths: tuple[int, ...] = WIDTHS, seconds: float = 1.0, rounds: int = 7, busy: bool = False, method: str = "qcsac"
+) -> list[dict[str, Any]]:
+    """Each path's updates/s and fraction of the matmul rate per width, interleaved rounds at
+    one torch thread (``busy``: with a one-thread matmul loop running in another process)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    loop = subprocess.Popen([sys.executable, "-c", _BUSY_LOOP]) if busy else None
+    try:
+        rows = []
+        for width in widths:
+            rates = {p: _UpdateRate(method, width, 256, "cpu", "fp32", p) for p in UPDATE_PATHS}
+            gflop = rates["eager"].flops() / 1e9
+            load = os.getloadavg()[0]
+            per_round: dict[str, list[float]] = {}
+            for _ in range(rounds):
+                for path, rate in rates.items():
+                    wall, cpu = rate.measure_both(seconds)
+                    per_round.setdefault(f"{path}_wall", []).append(wall)
+                    per_round.setdefault(f"{path}_cpu", []).append(cpu)
+                wall, cpu = _matmul_rates(seconds / 2)
+                per_round.setdefault("matmul_wall", []).append(wall)
+                per_round.setdefault("matmul_cpu", []).append(cpu)
+            row: dict[str, Any] = {
+                "method": method,
+                "width": width,
+                "batch": 256,
+                "threads": 1,
+                "other_core": "busy loop" if busy else "as found",
+                "rounds": rounds,
+                "gflop_per_update": round(gflop, 4),
+                "load_average_1min": {"before": round(load, 2), "after": round(os.getloadavg()[0], 2)},
+            }
+            for clock in ("wall", "cpu"):
+                matmul = per_round[f"matmul_{clock}"]
+                row[f"matmul_gflops_{clock}"] = _median_range(matmul, 1)
+                for path in UPDATE_PATHS:
+                    ups = per_round[f"{path}_{clock}"]
+                    row[f"{path}_updates_per_s_{clock}"] = _median_range(ups, 1)
+                    row[f"{path}_matmul_fraction_{clock}"] = _median_range(
+                        [gflop * u / g for u, g in zip(ups, matmul)], 3
+                    )
+                    if path != "eager":
+                        ratios = [a / b for a, b in zip(ups, per_round[f"eager_{clock}"])]
+                        row[f"{path}_vs_eager_{clock}"] = _median_range(ratios, 2)
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+        return rows
+    finally:
+        torch.set_num_threads(threads)
+        if loop is not None:
+            loop.kill()
+            loop.wait()
+
+
+def update_paths_summary(seconds: float, rounds: int) -> dict[str, Any]:
+    """The update-path benchmark as written to ``results/bench/``: as found, then with a busy loop."""
+    return {
+        "cpu": cpu_model(),
+        "cpus": os.cpu_count(),
+        "matmul": list(MATMUL),
+        "as_found": update_paths(seconds=seconds, rounds=rounds),
+        "busy_loop_on_another_core": update_paths(seconds=seconds, rounds=rounds, busy=True),
+    }
 
 
 def ours(method: str, width: int, batch: int, seconds: float, device: str, precision: str = "fp32") -> float:
@@ -255,10 +381,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--stacked-seeds", action="store_true", help="the stacked-seeds axis (not implemented; reported as such)"
     )
+    parser.add_argument(
+        "--update-paths", action="store_true", help="only the update paths' benchmark (eager, fused; per width)"
+    )
     parser.add_argument("--json", type=Path, help="write the summary here")
     args = parser.parse_args(argv)
     if args.stacked_seeds:
         parser.exit(2, f"--stacked-seeds: {STACKED_SEEDS}\n")
+    if args.update_paths:
+        paths = update_paths_summary(args.seconds / 2, args.rounds)
+        if args.json:
+            write_json(args.json, paths)
+        return
     summary = run(args.seconds, args.precision, args.rounds, args.ab_threads, args.machine_seconds)
     for key in ("learner", "precision_ab"):
         for row in summary[key]:

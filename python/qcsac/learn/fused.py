@@ -60,7 +60,8 @@ class Parts(Protocol):
 class _ActorPass(NamedTuple):
     """One forward of the actor with what its backward needs, all rows."""
 
-    x: torch.Tensor  # scaled observations
+    obs: torch.Tensor  # the observations, as given
+    x: torch.Tensor  # scaled
     h1: torch.Tensor
     h2: torch.Tensor
     mean: torch.Tensor
@@ -85,20 +86,20 @@ def _actor_forward(actor: Actor, obs: torch.Tensor) -> _ActorPass:
     mean, raw = torch.addmm(bh, h2, wh.t()).chunk(2, dim=-1)
     squash = torch.tanh(raw)
     log_std = LOG_STD_MIN + _HALF_RANGE * (squash + 1.0)
-    return _ActorPass(x, h1, h2, mean, log_std, squash)
+    return _ActorPass(obs, x, h1, h2, mean, log_std, squash)
 
 
-def _actor_grads(actor: Actor, p: _ActorPass, rows: slice, g_mean: torch.Tensor, g_log_std: torch.Tensor) -> None:
-    """Sets the actor's gradients from those of its mean and log-std on ``rows``."""
-    w1, b1, w2, b2, wh, bh = actor.parameters()
+def _actor_grads(
+    actor: Actor, p: _ActorPass, rows: slice, g_mean: torch.Tensor, g_log_std: torch.Tensor
+) -> list[torch.Tensor]:
+    """The actor's gradients (in :meth:`parameters` order) from those of its mean and log-std on ``rows``."""
+    _, _, w2, _, wh, _ = actor.parameters()
     g_raw = g_log_std.mul_(_HALF_RANGE * (1.0 - p.squash[rows].square()))
     g_out = torch.cat([g_mean, g_raw], dim=-1)
     h1, h2 = p.h1[rows], p.h2[rows]
-    wh.grad, bh.grad = g_out.t() @ h2, g_out.sum(0)
     g2 = _relu_backward(g_out @ wh, h2, 0.0)
-    w2.grad, b2.grad = g2.t() @ h1, g2.sum(0)
     g1 = _relu_backward(g2 @ w2, h1, 0.0)
-    w1.grad, b1.grad = g1.t() @ p.x[rows], g1.sum(0)
+    return [g1.t() @ p.x[rows], g1.sum(0), g2.t() @ h1, g2.sum(0), g_out.t() @ h2, g_out.sum(0)]
 
 
 def _critic_forward(critic: TwinCritic, obs: torch.Tensor, action: torch.Tensor) -> _CriticPass:
@@ -109,15 +110,14 @@ def _critic_forward(critic: TwinCritic, obs: torch.Tensor, action: torch.Tensor)
     return _CriticPass(x, h1, h2, torch.baddbmm(b3, h2, w3).squeeze(-1))
 
 
-def _critic_grads(critic: TwinCritic, p: _CriticPass, g_q: torch.Tensor) -> None:
-    """Sets the critics' gradients from those of their Q values, (2, rows)."""
-    (w1, w2, w3), (b1, b2, b3) = critic.weights, critic.biases
+def _critic_grads(critic: TwinCritic, p: _CriticPass, g_q: torch.Tensor) -> list[torch.Tensor]:
+    """The critics' gradients (in :meth:`parameters` order) from those of their Q values, (2, rows)."""
+    _, w2, w3 = critic.weights
     g3 = g_q.unsqueeze(-1)
-    w3.grad, b3.grad = torch.bmm(p.h2.transpose(1, 2), g3), g3.sum(1, keepdim=True)
     g2 = _relu_backward(g3 * w3.transpose(1, 2), p.h2, 0.0)
-    w2.grad, b2.grad = torch.bmm(p.h1.transpose(1, 2), g2), g2.sum(1, keepdim=True)
     g1 = _relu_backward(torch.bmm(g2, w2.transpose(1, 2)), p.h1, 0.0)
-    w1.grad, b1.grad = torch.matmul(p.x.t(), g1), g1.sum(1, keepdim=True)
+    weights = [torch.matmul(p.x.t(), g1), torch.bmm(p.h1.transpose(1, 2), g2), torch.bmm(p.h2.transpose(1, 2), g3)]
+    return [*weights, g1.sum(1, keepdim=True), g2.sum(1, keepdim=True), g3.sum(1, keepdim=True)]
 
 
 def _min_q_action_grad(critic: TwinCritic, p: _CriticPass, rows: slice, g_min: torch.Tensor, act: int) -> torch.Tensor:
@@ -131,14 +131,13 @@ def _min_q_action_grad(critic: TwinCritic, p: _CriticPass, rows: slice, g_min: t
     return torch.bmm(g1, w1[:, -act:, :].transpose(1, 2)).sum(0)
 
 
-def _sample(p: _ActorPass, rows: slice, generator: torch.Generator) -> tuple[torch.Tensor, ...]:
-    """Noise, std, action and log π of a reparameterised sample on ``rows`` (as ``Actor.sample``)."""
+def _sample(p: _ActorPass, rows: slice, noise: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """Std, action and log π of a reparameterised sample on ``rows`` (as ``Actor.sample``)."""
     mean, log_std = p.mean[rows], p.log_std[rows]
     std = log_std.exp()
-    noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
     pre = mean + std * noise
     action = torch.tanh(pre)
-    return noise, std, action, _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+    return std, action, _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
 
 
 _PLAIN_ADAM = {"amsgrad": False, "weight_decay": 0.0, "maximize": False, "fused": True, "decoupled_weight_decay": False}
@@ -174,66 +173,78 @@ def _step(*optimizers: torch.optim.Optimizer) -> None:
     )  # fmt: skip
 
 
-@torch.no_grad()
-def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Tensor, ...]:
-    """One gradient step; returns the statistics of :data:`qcsac.learn.learner.STAT_NAMES`."""
-    s = parts.settings
-    actor, critic = parts.actor, parts.critic
-    zero = torch.zeros(())
-    if not s.uses_critics:
-        if demo is None:
-            raise ValueError("BC needs a demonstration batch")
-        p = _actor_forward(actor, demo.obs)
-        k, a = p.mean.shape
-        mean_action = torch.tanh(p.mean)
-        loss = (mean_action - demo.action).abs().mean(dim=-1).mean()
-        g_mean = (mean_action - demo.action).sign_().mul_((1.0 - mean_action.square()) / (k * a))
-        _actor_grads(actor, p, slice(None), g_mean, torch.zeros_like(p.log_std))
-        _step(parts.actor_optim)
-        return zero, loss, zero, zero, zero
-    if rl is None:
-        raise ValueError(f"{s.method} needs a replay batch")
-    log_alpha = parts.log_alpha
-    alpha = log_alpha.exp()
-    qco_demo = demo if s.uses_qco else None
-    bc_demo = demo if s.method == "bcsac" else None
-    if s.method == "bcsac" and demo is None:
-        raise ValueError("BC-SAC needs a demonstration batch")
+def _set_grads(module: torch.nn.Module, grads: list[torch.Tensor]) -> None:
+    for param, grad in zip(module.parameters(), grads):
+        param.grad = grad
 
-    # One actor pass: s′ of the critic batch, then the actor batch, then BC-SAC's s_E.
-    batch = critic_batch(rl, demo, s.uses_qnfd)
-    n, m = len(batch), len(rl)
-    actor_obs = [rl.obs] if qco_demo is None else [rl.obs, qco_demo.obs]
-    bc_obs = [] if bc_demo is None else [bc_demo.obs]
-    p = _actor_forward(actor, torch.cat([batch.next_obs, *actor_obs, *bc_obs]))
-    r = sum(len(o) for o in actor_obs)
-    pi_rows, bc_rows = slice(n, n + r), slice(n + r, None)
 
-    # Critics: target y from the target critics (one pass also giving QCO's Q⁻(s_d, a_d)).
-    _, _, next_action, next_log_prob = _sample(p, slice(0, n), parts.generator)
-    target_obs, target_action = batch.next_obs, next_action
-    if qco_demo is not None:
-        target_obs = torch.cat([target_obs, qco_demo.obs])
-        target_action = torch.cat([target_action, qco_demo.action])
-    q_target = _critic_forward(parts.critic_target, target_obs, target_action).q.min(dim=0).values
-    y = batch.reward + s.gamma * (1.0 - batch.done) * (q_target[:n] - alpha * next_log_prob)
-    c = _critic_forward(critic, batch.obs, batch.action)
+def _bc_phase(actor: Actor, obs: torch.Tensor, demo_action: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor]:
+    """BC: the L1 between tanh(μ) and a_E, and the actor's gradients of it."""
+    p = _actor_forward(actor, obs)
+    k, a = p.mean.shape
+    mean_action = torch.tanh(p.mean)
+    diff = mean_action - demo_action
+    loss = diff.abs().mean(dim=-1).mean()
+    g_mean = diff.sign_().mul_((1.0 - mean_action.square()) / (k * a))
+    return _actor_grads(actor, p, slice(None), g_mean, torch.zeros_like(p.log_std)), loss
+
+
+def _critic_phase(
+    actor: Actor,
+    critic: TwinCritic,
+    target: TwinCritic,
+    batch: tuple[torch.Tensor, ...],
+    actor_obs: list[torch.Tensor],
+    demo: tuple[torch.Tensor, torch.Tensor] | None,
+    noise: torch.Tensor,
+    alpha: torch.Tensor,
+    gamma: float,
+) -> tuple[list[torch.Tensor], torch.Tensor, _ActorPass, torch.Tensor]:
+    """The one actor pass (s′ of the critic batch, then ``actor_obs``), the target y with one
+    target pass (also giving QCO's Q⁻(s_d, a_d) for ``demo``), the critic loss and its gradients."""
+    obs, action, reward, next_obs, done = batch
+    n = len(obs)
+    p = _actor_forward(actor, torch.cat([next_obs, *actor_obs]))
+    _, next_action, next_log_prob = _sample(p, slice(0, n), noise)
+    target_obs, target_action = next_obs, next_action
+    if demo is not None:
+        target_obs = torch.cat([target_obs, demo[0]])
+        target_action = torch.cat([target_action, demo[1]])
+    q_target = _critic_forward(target, target_obs, target_action).q.min(dim=0).values
+    y = reward + gamma * (1.0 - done) * (q_target[:n] - alpha * next_log_prob)
+    c = _critic_forward(critic, obs, action)
     error = c.q - y.unsqueeze(0)
     critic_loss = error.square().mean(dim=1).sum()
-    _critic_grads(critic, c, error.mul_(2.0 / n))
-    _step(parts.critic_optim)
+    return _critic_grads(critic, c, error.mul_(2.0 / n)), critic_loss, p, q_target[n:]
 
-    # Actor through the updated, frozen critics.
-    noise, std, action, log_prob = _sample(p, pi_rows, parts.generator)
-    c_pi = _critic_forward(critic, actor_obs[0] if len(actor_obs) == 1 else torch.cat(actor_obs), action)
+
+def _actor_phase(
+    actor: Actor,
+    critic: TwinCritic,
+    p: _ActorPass,
+    n: int,
+    m: int,
+    noise: torch.Tensor,
+    alpha: torch.Tensor,
+    qco: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None,
+    bc: tuple[torch.Tensor, float, float] | None,
+    target_entropy: float,
+) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The actor loss through the updated, frozen critics on rows ``n:`` of ``p`` (B_RL's ``m``,
+    then QCO's demonstrations ``qco`` = (s_d, a_d, Q⁻(s_d, a_d)), then BC-SAC's ``bc`` =
+    (a_E, clip, λ)); the actor's gradients, ∂J(α)/∂log α, the loss, mean C and its nonzero share."""
+    r = m if qco is None else m + len(qco[0])
+    pi_rows, bc_rows = slice(n, n + r), slice(n + r, None)
+    std, action, log_prob = _sample(p, pi_rows, noise)
+    c_pi = _critic_forward(critic, p.obs[pi_rows], action)
     q_pi = c_pi.q.min(dim=0).values
     actor_loss = (alpha * log_prob[:m] - q_pi[:m]).mean()
     g_action = torch.zeros_like(action)
     g_action[:m] = _min_q_action_grad(critic, c_pi, slice(0, m), torch.full_like(q_pi[:m], -1.0 / m), action.shape[1])
-    mean_c = nonzero_c = zero
-    if qco_demo is not None:
-        weight = q_compared_weight(q_target[n:], q_pi[m:])
-        diff = action[m:] - qco_demo.action
+    mean_c = nonzero_c = torch.zeros(())
+    if qco is not None:
+        weight = q_compared_weight(qco[2], q_pi[m:])
+        diff = action[m:] - qco[1]
         actor_loss = actor_loss + (weight * diff.abs().mean(dim=-1)).mean()
         g_action[m:] = diff.sign_().mul_(weight.unsqueeze(-1) / diff.numel())
         mean_c, nonzero_c = weight.mean(), (weight > 0).float().mean()
@@ -244,20 +255,68 @@ def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Te
     g_pre = g_action.mul_(1.0 - action.square()).add_(2.0 * action * g_log_prob)
     g_log_std = g_pre * std * noise - g_log_prob
     g_mean = g_pre
-    if bc_demo is not None:
+    if bc is not None:
         # −λ·mean log π(a_E|s_E): d log π/dμ = ε/σ and d log π/d log σ = ε² − 1, ε = (atanh a_E − μ)/σ.
+        demo_action, clip, bc_lambda = bc
         mean_d, log_std_d = p.mean[bc_rows], p.log_std[bc_rows]
-        pre_d = torch.atanh(bc_demo.action.clamp(-s.bc_action_clip, s.bc_action_clip))
+        pre_d = torch.atanh(demo_action.clamp(-clip, clip))
         std_d = log_std_d.exp()
         noise_d = (pre_d - mean_d) / std_d
         demo_log_prob = _gaussian_log_prob(noise_d, log_std_d) - _tanh_log_det(pre_d)
-        actor_loss = actor_loss - s.bc_lambda * demo_log_prob.mean()
-        g = -s.bc_lambda / len(bc_demo)
+        actor_loss = actor_loss - bc_lambda * demo_log_prob.mean()
+        g = -bc_lambda / len(demo_action)
         g_mean = torch.cat([g_mean, noise_d / std_d * g])
         g_log_std = torch.cat([g_log_std, (noise_d.square() - 1.0) * g])
-    _actor_grads(actor, p, slice(n, None), g_mean, g_log_std)
-    # Temperature: ∂/∂log α of −mean(log α·(log π + H̄)); stepped with the actor.
-    log_alpha.grad = -(log_prob[:m] + s.target_entropy).mean()
+    grads = _actor_grads(actor, p, slice(n, None), g_mean, g_log_std)
+    # Temperature: ∂/∂log α of −mean(log α·(log π + H̄)).
+    alpha_grad = -(log_prob[:m] + target_entropy).mean()
+    return grads, alpha_grad, actor_loss, mean_c, nonzero_c
+
+
+@torch.no_grad()
+def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Tensor, ...]:
+    """One gradient step; returns the statistics of :data:`qcsac.learn.learner.STAT_NAMES`."""
+    s = parts.settings
+    actor, critic = parts.actor, parts.critic
+    zero = torch.zeros(())
+    if not s.uses_critics:
+        if demo is None:
+            raise ValueError("BC needs a demonstration batch")
+        grads, loss = _bc_phase(actor, demo.obs, demo.action)
+        _set_grads(actor, grads)
+        _step(parts.actor_optim)
+        return zero, loss, zero, zero, zero
+    if rl is None:
+        raise ValueError(f"{s.method} needs a replay batch")
+    if s.method == "bcsac" and demo is None:
+        raise ValueError("BC-SAC needs a demonstration batch")
+    qco_demo = demo if s.uses_qco else None
+    bc_demo = demo if s.method == "bcsac" else None
+    batch = critic_batch(rl, demo, s.uses_qnfd)
+    n, m = len(batch), len(rl)
+    actor_obs = [rl.obs] + ([] if qco_demo is None else [qco_demo.obs]) + ([] if bc_demo is None else [bc_demo.obs])
+    # The eager step's two draws, in its order: ε for s′ of the critic batch, then for the actor batch.
+    shape = (n, actor.action_size)
+    dtype, device = rl.obs.dtype, rl.obs.device
+    noise_next = torch.randn(shape, generator=parts.generator, device=device, dtype=dtype)
+    pi_rows = m + (0 if qco_demo is None else len(qco_demo))
+    noise_pi = torch.randn((pi_rows, shape[1]), generator=parts.generator, device=device, dtype=dtype)
+    alpha = parts.log_alpha.exp()
+
+    qco_pair = None if qco_demo is None else (qco_demo.obs, qco_demo.action)
+    grads, critic_loss, p, q_target_demo = _critic_phase(
+        actor, critic, parts.critic_target, batch.fields(), actor_obs, qco_pair, noise_next, alpha, s.gamma
+    )
+    _set_grads(critic, grads)
+    _step(parts.critic_optim)
+
+    qco = None if qco_demo is None else (qco_demo.obs, qco_demo.action, q_target_demo)
+    bc = None if bc_demo is None else (bc_demo.action, s.bc_action_clip, s.bc_lambda)
+    grads, alpha_grad, actor_loss, mean_c, nonzero_c = _actor_phase(
+        actor, critic, p, n, m, noise_pi, alpha, qco, bc, s.target_entropy
+    )
+    _set_grads(actor, grads)
+    parts.log_alpha.grad = alpha_grad
     _step(parts.actor_optim, parts.alpha_optim)
 
     torch._foreach_lerp_(list(parts.critic_target.parameters()), list(critic.parameters()), s.tau)
