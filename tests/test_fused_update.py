@@ -108,8 +108,28 @@ def test_fused_updates_equal_the_eager_ones(name: str, dtype: torch.dtype) -> No
         assert 0.0 < a["nonzero_c"] < 1.0, "the batches must exercise both sides of C's max(·, 0)"
 
 
+@pytest.mark.slow
+def test_compiled_updates_equal_the_eager_ones() -> None:
+    """The compiled path: plain fused steps first, compiled from step ``compile_after + 1``
+    (inductor, cached in data/cache/inductor), with a progress note saying how long it took."""
+    from qcsac.learn.fused import Phases
+
+    eager, compiled = learners({"method": "qcsac", "ablation": "full"})
+    compiled.phases = Phases(compile_after=1)
+    data = torch.Generator().manual_seed(3)
+    for step in (1, 2, 3):
+        rl, demo = make_batch(24, data), make_batch(18, data)
+        for learner in (eager, compiled):
+            learner.update(rl, demo)
+        assert_same(eager, compiled, TOLERANCES[torch.float32], f"update {step}")
+        assert (compiled.phases.compile_s is None) == (step == 1)
+    assert compiled.phases.critic is not Phases().critic, "the phases were compiled"
+    assert compiled.phases.note is not None and "update compiled after 1 steps" in compiled.phases.note
+
+
 def test_fused_path_is_fp32_only() -> None:
-    with pytest.raises(ValueError, match="update_path fused computes in fp32"):
-        TrainSettings(update_path="fused", precision="bf16")
+    for path in ("fused", "compiled"):
+        with pytest.raises(ValueError, match=f"update_path {path} computes in fp32"):
+            TrainSettings(update_path=path, precision="bf16")
     with pytest.raises(ValueError, match="update_path must be one of"):
-        TrainSettings(update_path="compiled")
+        TrainSettings(update_path="autograd")

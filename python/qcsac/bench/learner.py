@@ -43,6 +43,7 @@ import numpy as np
 import torch
 
 from qcsac._io import write_json
+from qcsac.learn import fused
 from qcsac.learn.hardware import MATMUL, cpu_model
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import PRECISIONS, UPDATE_PATHS, TrainSettings
@@ -79,6 +80,8 @@ class _UpdateRate:
             update_path=update_path,
         )
         self.learner = Learner(settings, OBS, ACT)
+        if update_path == "compiled":  # at once: the benchmark times the compiled step
+            self.learner.phases = fused.Phases(compile_after=0)
         g = torch.Generator().manual_seed(0)
         self.rl = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))
         self.demo = Batch(*(t.to(device) for t in _random_batch(batch, g).fields()))
@@ -149,6 +152,7 @@ def update_paths(
         rows = []
         for width in widths:
             rates = {p: _UpdateRate(method, width, 256, "cpu", "fp32", p) for p in UPDATE_PATHS}
+            compile_s = rates["compiled"].learner.phases.compile_s
             gflop = rates["eager"].flops() / 1e9
             load = os.getloadavg()[0]
             per_round: dict[str, list[float]] = {}
@@ -168,6 +172,8 @@ def update_paths(
                 "other_core": "busy loop" if busy else "as found",
                 "rounds": rounds,
                 "gflop_per_update": round(gflop, 4),
+                "compile_s": None if compile_s is None else round(compile_s, 1),
+                "compile_cache_hits": rates["compiled"].learner.phases.cache_hits,
                 "load_average_1min": {"before": round(load, 2), "after": round(os.getloadavg()[0], 2)},
             }
             for clock in ("wall", "cpu"):

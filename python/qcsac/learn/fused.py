@@ -16,20 +16,35 @@ computed without autograd. What that removes, measured at width 128 (docs/learne
 
 Like the eager step in fp32, the passes read the fp32 parameters; the bf16 copies are the
 eager path's (``precision="bf16"`` requires ``update_path="eager"``).
+
+``update_path="compiled"`` is this step with its two phases (critic, actor; no autograd and
+no optimiser in them) compiled by inductor (:class:`Phases`), which fuses the elementwise
+work between the matmuls into a few C++ loops and calls the matmuls directly. It compiles
+only once a run has taken :data:`COMPILE_AFTER` steps, so a short run never waits for it;
+the compiled code is cached in ``data/cache/inductor`` (:func:`qcsac._cache.cache_dir`),
+so a second run with the same shapes starts in seconds.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol
+import os
+import time
+from collections.abc import Callable
+from typing import Any, NamedTuple, Protocol
 
 import torch
 
+from qcsac._cache import cache_dir
 from qcsac.learn.networks import LOG_STD_MAX, LOG_STD_MIN, Actor, TwinCritic, _gaussian_log_prob, _tanh_log_det
 from qcsac.learn.qco import q_compared_weight
 from qcsac.learn.qnfd import critic_batch
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch
 
+COMPILE_AFTER = 30_000
+"""Fused steps a ``compiled`` run takes before it compiles: by then the fused path has saved
+more time over eager (~1.3×, about 100 s at width 128) than a compile without a cache takes
+(~50 s on the measured EPYC), so compiling never makes a run slower than eager."""
 _HALF_RANGE = 0.5 * (LOG_STD_MAX - LOG_STD_MIN)
 _relu_backward = torch.ops.aten.threshold_backward
 
@@ -273,8 +288,62 @@ def _actor_phase(
     return grads, alpha_grad, actor_loss, mean_c, nonzero_c
 
 
+class Phases:
+    """The critic and actor phases a fused step calls: plain, or (``compile_after`` not None)
+    compiled by inductor from the step after ``compile_after`` steps on."""
+
+    def __init__(self, compile_after: int | None = None) -> None:
+        self.critic: Callable[..., Any] = _critic_phase
+        self.actor: Callable[..., Any] = _actor_phase
+        self.compile_after = compile_after
+        self.steps = 0
+        self.compile_s: float | None = None
+        """Wall seconds of the first compiled step (tracing, compiling or loading from the cache)."""
+        self.cache_hits: int | None = None
+        self._counted = (0, 0)
+        self.note: str | None = None
+        """A line for the progress output once the step is compiled; the trainer takes it."""
+
+    def step_starts(self) -> bool:
+        """Counts a step; True for the one that compiles."""
+        self.steps += 1
+        if self.compile_after is None or self.steps != self.compile_after + 1:
+            return False
+        os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", str(cache_dir() / "inductor"))
+        self._counted = self._cache_counts()
+        self.critic = torch.compile(_critic_phase, dynamic=False)
+        self.actor = torch.compile(_actor_phase, dynamic=False)
+        return True
+
+    @staticmethod
+    def _cache_counts() -> tuple[int, int]:
+        from torch._dynamo.utils import counters
+
+        return int(counters["inductor"]["fxgraph_cache_hit"]), int(counters["inductor"]["fxgraph_cache_miss"])
+
+    def compiled(self, seconds: float) -> None:
+        """Notes the compiling step's time and how much inductor found in its cache."""
+        hits, misses = (now - before for now, before in zip(self._cache_counts(), self._counted))
+        self.compile_s, self.cache_hits = seconds, hits
+        source = f"{self.cache_hits} of {self.cache_hits + misses} graphs from the cache"
+        where = os.environ["TORCHINDUCTOR_CACHE_DIR"]
+        self.note = f"update compiled after {self.compile_after} steps in {seconds:.1f} s ({source}, {where})"
+
+
+def update(
+    parts: Parts, rl: Batch | None, demo: Batch | None, phases: Phases | None = None
+) -> tuple[torch.Tensor, ...]:
+    """One gradient step; returns the statistics of :data:`qcsac.learn.learner.STAT_NAMES`."""
+    if phases is None or not phases.step_starts():
+        return _update(parts, rl, demo, phases or _PLAIN)
+    start = time.perf_counter()
+    stats = _update(parts, rl, demo, phases)
+    phases.compiled(time.perf_counter() - start)
+    return stats
+
+
 @torch.no_grad()
-def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Tensor, ...]:
+def _update(parts: Parts, rl: Batch | None, demo: Batch | None, phases: Phases) -> tuple[torch.Tensor, ...]:
     """One gradient step; returns the statistics of :data:`qcsac.learn.learner.STAT_NAMES`."""
     s = parts.settings
     actor, critic = parts.actor, parts.critic
@@ -304,7 +373,7 @@ def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Te
     alpha = parts.log_alpha.exp()
 
     qco_pair = None if qco_demo is None else (qco_demo.obs, qco_demo.action)
-    grads, critic_loss, p, q_target_demo = _critic_phase(
+    grads, critic_loss, p, q_target_demo = phases.critic(
         actor, critic, parts.critic_target, batch.fields(), actor_obs, qco_pair, noise_next, alpha, s.gamma
     )
     _set_grads(critic, grads)
@@ -312,7 +381,7 @@ def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Te
 
     qco = None if qco_demo is None else (qco_demo.obs, qco_demo.action, q_target_demo)
     bc = None if bc_demo is None else (bc_demo.action, s.bc_action_clip, s.bc_lambda)
-    grads, alpha_grad, actor_loss, mean_c, nonzero_c = _actor_phase(
+    grads, alpha_grad, actor_loss, mean_c, nonzero_c = phases.actor(
         actor, critic, p, n, m, noise_pi, alpha, qco, bc, s.target_entropy
     )
     _set_grads(actor, grads)
@@ -321,3 +390,6 @@ def update(parts: Parts, rl: Batch | None, demo: Batch | None) -> tuple[torch.Te
 
     torch._foreach_lerp_(list(parts.critic_target.parameters()), list(critic.parameters()), s.tau)
     return critic_loss, actor_loss, alpha, mean_c, nonzero_c
+
+
+_PLAIN = Phases()

@@ -8,8 +8,9 @@
 - Temperature: J(α) = E_B_RL[−α (log π(ã|s) + H̄)].
 - Target critics: θ̄ ← τθ + (1 − τ)θ̄.
 
-With ``update_path="fused"`` the same step is computed by :mod:`qcsac.learn.fused`
-(hand-derived gradients, no autograd); the code below is the ``eager`` path.
+With ``update_path="fused"`` (or ``"compiled"``) the same step is computed by
+:mod:`qcsac.learn.fused` (hand-derived gradients, no autograd); the code below is the
+``eager`` path.
 
 With ``precision="bf16"`` the network passes of the update run on bf16 copies of the
 weights (:mod:`qcsac.learn.precision`); everything else, acting included, is fp32.
@@ -61,6 +62,7 @@ class Learner:
         self.generator.manual_seed(settings.seed)
         self.stats = torch.zeros(len(STAT_NAMES), dtype=torch.float64)
         self.updates_since_read = 0
+        self.phases = fused.Phases(fused.COMPILE_AFTER if settings.update_path == "compiled" else None)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
@@ -75,8 +77,8 @@ class Learner:
     def update(self, rl: Batch | None, demo: Batch | None) -> None:
         """One gradient step on B_RL (``rl``) and B_BC (``demo``)."""
         s = self.settings
-        if s.update_path == "fused":
-            self._accumulate(*fused.update(self, rl, demo))
+        if s.update_path != "eager":
+            self._accumulate(*fused.update(self, rl, demo, self.phases))
             return
         if not s.uses_critics:
             if demo is None:

@@ -81,6 +81,11 @@ class Progress:
         line = f"episode {done}: held-out success {summary['success_rate']:.3f} ({summary['episodes']} scenarios)"
         self.bar.write(line, file=sys.stderr) if self.bar is not None else print(line, file=sys.stderr)
 
+    def note(self, line: str) -> None:
+        """A one-off line (the update path's compile time)."""
+        if self.show:
+            self.bar.write(line, file=sys.stderr) if self.bar is not None else print(line, file=sys.stderr)
+
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()

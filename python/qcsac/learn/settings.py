@@ -23,10 +23,11 @@ PRECISIONS = ("fp32", "bf16")
 
 """Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
 
-UPDATE_PATHS = ("eager", "fused")
+UPDATE_PATHS = ("eager", "fused", "compiled")
 """How a gradient step is computed (docs/learners.md, Update path): ``eager``, torch's
 autograd over the networks' modules (every run before the field existed); ``fused``,
-hand-derived gradients of the same losses (:mod:`qcsac.learn.fused`), equal to round-off."""
+hand-derived gradients of the same losses (:mod:`qcsac.learn.fused`), equal to round-off;
+``compiled``, the fused step compiled by inductor once the run is long enough."""
 
 
 @dataclass
@@ -55,8 +56,9 @@ class TrainSettings:
     """Arithmetic of the gradient step's network passes: ``fp32``, or ``bf16`` (bfloat16 matmuls and
     activations; weights, optimiser state, targets and losses stay fp32; acting stays fp32)."""
     update_path: str = "eager"
-    """How the gradient step is computed: ``eager`` (autograd) or ``fused`` (hand-derived gradients of
-    the same losses, equal to round-off and faster on a CPU at small widths; fp32 only)."""
+    """How the gradient step is computed: ``eager`` (autograd), ``fused`` (hand-derived gradients of
+    the same losses, equal to round-off, faster on a CPU) or ``compiled`` (fused, compiled by torch's
+    inductor after 30,000 steps, cached in data/cache/inductor); fused and compiled are fp32 only."""
     hidden: int = 256
     """Width of both hidden layers of the actor and of each critic."""
     gamma: float = 0.99
@@ -113,8 +115,10 @@ class TrainSettings:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.update_path not in UPDATE_PATHS:
             raise ValueError(f"update_path must be one of {UPDATE_PATHS}, got {self.update_path!r}")
-        if self.update_path == "fused" and self.precision != "fp32":
-            raise ValueError(f"update_path fused computes in fp32; precision {self.precision} needs update_path eager")
+        if self.update_path != "eager" and self.precision != "fp32":
+            raise ValueError(
+                f"update_path {self.update_path} computes in fp32; precision {self.precision} needs update_path eager"
+            )
         if self.ablation != "full" and self.method != "qcsac":
             raise ValueError("--ablation applies to qcsac; use --qnfd/--sddu for the other methods")
         if self.method == "bc" and self.qnfd:

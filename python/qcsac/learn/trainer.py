@@ -166,6 +166,9 @@ class Trainer:
                     )
                     if fps is not None:
                         self.log.rate(self.env_steps, fps)
+                    if self.learner.phases.note is not None:
+                        shown.note(self.learner.phases.note)
+                        self.learner.phases.note = None
                     if crossed(before, self.episodes_done, s.eval_every):
                         summary = self.evaluate_held_out()
                         self.log.evaluation(self.env_steps, summary)
