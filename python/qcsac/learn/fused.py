@@ -45,6 +45,9 @@ COMPILE_AFTER = 30_000
 """Fused steps a ``compiled`` run takes before it compiles: by then the fused path has saved
 more time over eager (~1.3×, about 100 s at width 128) than a compile without a cache takes
 (~50 s on the measured EPYC), so compiling never makes a run slower than eager."""
+# Inductor reads its cache folder once, from the environment, when torch._dynamo is first
+# imported (the fused Adam's first step does): so it is named here, at import, unless given.
+os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", str(cache_dir() / "inductor"))
 _HALF_RANGE = 0.5 * (LOG_STD_MAX - LOG_STD_MIN)
 _relu_backward = torch.ops.aten.threshold_backward
 
@@ -122,7 +125,10 @@ def _critic_forward(critic: TwinCritic, obs: torch.Tensor, action: torch.Tensor)
     x = torch.cat([obs / critic.scaler.scale, action], dim=-1)
     h1 = torch.baddbmm(b1, x.unsqueeze(0).expand(2, -1, -1), w1).clamp_min_(0.0)
     h2 = torch.baddbmm(b2, h1, w2).clamp_min_(0.0)
-    return _CriticPass(x, h1, h2, torch.baddbmm(b3, h2, w3).squeeze(-1))
+    # The one-column head as two matrix-vector products: a batched matmul with one output
+    # column takes a slow path (~5× the time of two ``addmv`` on the EPYC).
+    q = torch.stack([torch.addmv(b3[i, 0], h2[i], w3[i, :, 0]) for i in range(2)])
+    return _CriticPass(x, h1, h2, q)
 
 
 def _critic_grads(critic: TwinCritic, p: _CriticPass, g_q: torch.Tensor) -> list[torch.Tensor]:
@@ -131,7 +137,8 @@ def _critic_grads(critic: TwinCritic, p: _CriticPass, g_q: torch.Tensor) -> list
     g3 = g_q.unsqueeze(-1)
     g2 = _relu_backward(g3 * w3.transpose(1, 2), p.h2, 0.0)
     g1 = _relu_backward(torch.bmm(g2, w2.transpose(1, 2)), p.h1, 0.0)
-    weights = [torch.matmul(p.x.t(), g1), torch.bmm(p.h1.transpose(1, 2), g2), torch.bmm(p.h2.transpose(1, 2), g3)]
+    head = torch.stack([torch.mv(p.h2[i].t(), g_q[i]) for i in range(2)]).unsqueeze(-1)
+    weights = [torch.matmul(p.x.t(), g1), torch.bmm(p.h1.transpose(1, 2), g2), head]
     return [*weights, g1.sum(1, keepdim=True), g2.sum(1, keepdim=True), g3.sum(1, keepdim=True)]
 
 
@@ -309,7 +316,6 @@ class Phases:
         self.steps += 1
         if self.compile_after is None or self.steps != self.compile_after + 1:
             return False
-        os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", str(cache_dir() / "inductor"))
         self._counted = self._cache_counts()
         self.critic = torch.compile(_critic_phase, dynamic=False)
         self.actor = torch.compile(_actor_phase, dynamic=False)
