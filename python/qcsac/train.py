@@ -26,12 +26,18 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import INTERRUPTED, Parser, UsageError, json_object, plain, run
-from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, TrainSettings, field_docs
+from qcsac.learn.settings import ABLATIONS, METHODS, PRECISIONS, RESUMABLE, UPDATE_PATHS, TrainSettings, field_docs
 from qcsac.run_folder import CHECKPOINT, write_summary
 
 PROG = "python -m qcsac.train"
 SWITCHES = ("qnfd", "sddu", "fer")
-CHOICES = {"method": METHODS, "ablation": ABLATIONS, "device": ("cpu", "cuda"), "precision": (*PRECISIONS, "auto")}
+CHOICES = {
+    "method": METHODS,
+    "ablation": ABLATIONS,
+    "device": ("cpu", "cuda"),
+    "precision": (*PRECISIONS, "auto"),
+    "update_path": (*UPDATE_PATHS, "auto"),
+}
 BYTES_PER_TRANSITION = 4 * (2 * 98 + 2 + 2)
 """Replay memory per transition: float32 s, s′, a, r and done (98-entry observations)."""
 
@@ -62,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
         help_text = f"{plain(docs[f.name])} (default: {shown})"
         if f.name == "precision":
             help_text += "; auto: bf16 where this CPU runs it faster (measured), else fp32"
+        if f.name == "update_path":
+            help_text += "; auto: fused where it is at least 1.1x faster on this CPU (measured), else eager"
         # SUPPRESS: only flags actually given reach the settings, so a resume can tell them apart.
         kwargs: dict[str, Any] = {"default": argparse.SUPPRESS, "help": help_text.replace("%", "%%")}
         if f.name in SWITCHES:
@@ -155,11 +163,24 @@ def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
         check_memory(settings)
         return Trainer(settings, args.resume, resume=state, threads=args.threads)
     precision_check = resolve_precision(given, args.force_precision)
+    update_path_check = None
+    if given.get("update_path") == "auto":
+        from qcsac.learn import update_check
+
+        update_path_check = update_check.measure(TrainSettings(**{**given, "update_path": "eager"}))
+        given["update_path"] = update_path_check["chose"]
     settings = TrainSettings(**given)
     check_memory(settings)
     out = args.out or Path("runs") / f"{settings.method}-{settings.ablation}-{settings.seed}"
     check_out(out)
-    return Trainer(settings, out, force=args.force, threads=args.threads, precision_check=precision_check)
+    return Trainer(
+        settings,
+        out,
+        force=args.force,
+        threads=args.threads,
+        precision_check=precision_check,
+        update_path_check=update_path_check,
+    )
 
 
 def _main(argv: list[str] | None = None) -> int:

@@ -14,8 +14,8 @@ at torch's default threads. Stacked seeds (several seeds' networks in one batche
 are not implemented, so that axis is reported as such.
 
 The update paths (``--update-paths``, docs/learners.md, Update path): per width, QC-SAC's
-eager and fused steps and a 512×256×256 fp32 matmul, measured in interleaved rounds (eager,
-fused, matmul, eager, …) at one torch thread, quiet and with a busy loop on another core;
+eager, fused and compiled steps and a 512×256×256 fp32 matmul, measured in interleaved rounds
+(eager, fused, compiled, matmul, eager, …) at one torch thread, quiet and with a busy loop on another core;
 each round's updates/s both by the wall clock and by this process's CPU time (which a
 shared machine's other jobs do not inflate), and the fraction of the matmul's rate that
 the update reaches: FLOPs per update (torch's profiler, counted on the eager step, so that
@@ -200,9 +200,17 @@ def update_paths(
 
 def update_paths_summary(seconds: float, rounds: int) -> dict[str, Any]:
     """The update-path benchmark as written to ``results/bench/``: as found, then with a busy loop."""
+    load, cpus = os.getloadavg()[0], os.cpu_count()
+    conditions = f"1-minute load average {load:.1f} on {cpus} CPUs at the start" + (
+        ": other jobs share the cores, so the wall-clock rates are depressed and noisy; "
+        "the CPU-time rates and the per-round ratios are the comparable figures"
+        if cpus is not None and load > 0.5 * cpus
+        else ""
+    )
     return {
         "cpu": cpu_model(),
-        "cpus": os.cpu_count(),
+        "cpus": cpus,
+        "conditions": conditions,
         "matmul": list(MATMUL),
         "as_found": update_paths(seconds=seconds, rounds=rounds),
         "busy_loop_on_another_core": update_paths(seconds=seconds, rounds=rounds, busy=True),
@@ -388,7 +396,9 @@ def main(argv: list[str] | None = None) -> None:
         "--stacked-seeds", action="store_true", help="the stacked-seeds axis (not implemented; reported as such)"
     )
     parser.add_argument(
-        "--update-paths", action="store_true", help="only the update paths' benchmark (eager, fused; per width)"
+        "--update-paths",
+        action="store_true",
+        help="only the update paths' benchmark (eager, fused, compiled; per width)",
     )
     parser.add_argument("--json", type=Path, help="write the summary here")
     args = parser.parse_args(argv)

@@ -1,6 +1,6 @@
 """What produced a run, for its ``config.json``: the settings, versions, the git revision
 with a dirty flag, the CPU and its bf16 capability, torch's threads, train's precision
-check, and digests of the simulator config and the demo set. Each resume appends the
+check and update-path check, and digests of the simulator config and the demo set. Each resume appends the
 versions and hardware it ran on (``qcsac.run_folder.record_resume``)."""
 
 from __future__ import annotations
@@ -46,9 +46,15 @@ def versions() -> dict[str, Any]:
     }
 
 
-def hardware(threads: int, precision_check: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The CPU, torch's view of its bf16 capability, the threads and train's precision check."""
-    return capability() | {"torch_threads": threads, "precision_check": precision_check}
+def hardware(
+    threads: int, precision_check: dict[str, Any] | None = None, update_path_check: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """The CPU, torch's view of its bf16 capability, the threads, and train's precision check
+    and update-path check (``--update-path auto``; the key only where it ran)."""
+    out = capability() | {"torch_threads": threads, "precision_check": precision_check}
+    if update_path_check is not None:
+        out["update_path_check"] = update_path_check
+    return out
 
 
 def run_provenance(
@@ -57,12 +63,13 @@ def run_provenance(
     precision_check: dict[str, Any] | None,
     sim_config: dict[str, Any],
     demo_path: Path | None,
+    update_path_check: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """A new run's ``config.json``."""
     return {
         "settings": settings.to_dict(),
         "versions": versions(),
-        "hardware": hardware(threads, precision_check),
+        "hardware": hardware(threads, precision_check, update_path_check),
         "digests": {
             "sim_config_sha256": config_digest(sim_config),
             "demo_set_sha256": None if demo_path is None else file_digest(demo_path),

@@ -95,6 +95,7 @@ class Trainer:
         force: bool = False,
         threads: int | None = None,
         precision_check: dict[str, Any] | None = None,
+        update_path_check: dict[str, Any] | None = None,
     ) -> None:
         """A new run in ``out`` or, with ``resume`` (a loaded checkpoint), the saved one
         continued. Nothing is written before the settings, device, simulator config
@@ -133,7 +134,12 @@ class Trainer:
             record_resume(out, settings.to_dict(), self.episodes_done, resume_provenance(self.threads))
         else:
             prepare_folder(out, force)
-            write_config(out, run_provenance(settings, self.threads, precision_check, self.sim.config(), demo_path))
+            write_config(
+                out,
+                run_provenance(
+                    settings, self.threads, precision_check, self.sim.config(), demo_path, update_path_check
+                ),
+            )
         self.log = RunLog(
             out,
             keep_rows=self.episodes_done if resume is not None else None,

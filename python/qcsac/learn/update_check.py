@@ -1,0 +1,66 @@
+"""``train --update-path auto``: the eager and fused steps timed on the CPU at hand.
+
+The fused step is equal to round-off and faster wherever it was measured (1.2–1.6× on the
+AMD EPYC of issue 28), but how much depends on the CPU, the width and the load; ``auto``
+times both (the run's method, width and batch sizes, on random batches, in interleaved
+rounds by this process's CPU time) and takes ``fused`` only when it is at least
+:data:`AUTO_MIN_SPEEDUP` faster. The check is recorded in ``config.json``. ``compiled`` is
+never chosen: its gain shows only after its compile, which a short check cannot time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import torch
+
+from qcsac.learn.learner import Learner
+from qcsac.learn.settings import TrainSettings
+from qcsac.learn.transitions import Batch
+
+AUTO_MIN_SPEEDUP = 1.1
+"""``--update-path auto`` takes ``fused`` when its updates/s are at least this many times eager's."""
+OBS, ACT = 98, 2
+
+
+def _batch(n: int, g: torch.Generator, device: str) -> Batch:
+    return Batch(
+        (torch.rand(n, OBS, generator=g) * 20).to(device),
+        (torch.rand(n, ACT, generator=g) * 2 - 1).to(device),
+        torch.randn(n, generator=g).to(device),
+        (torch.rand(n, OBS, generator=g) * 20).to(device),
+        (torch.rand(n, generator=g) < 0.01).float().to(device),
+    )
+
+
+def measure(settings: TrainSettings, seconds: float = 0.6, rounds: int = 3) -> dict[str, Any]:
+    """Updates/s of both paths for ``settings`` (medians of ``rounds``, ``seconds`` in all)
+    and the path ``auto`` chooses."""
+    g = torch.Generator().manual_seed(0)
+    rl, demo = _batch(settings.batch_size, g, settings.device), _batch(settings.demo_batch_size, g, settings.device)
+    learners = {
+        path: Learner(dataclasses.replace(settings, update_path=path, precision="fp32"), OBS, ACT)
+        for path in ("eager", "fused")
+    }
+    rates: dict[str, list[float]] = {path: [] for path in learners}
+    for learner in learners.values():
+        learner.update(rl, demo)  # Adam's state made; the fused step runs its own kernel call after
+        learner.update(rl, demo)
+    for _ in range(rounds):
+        for path, learner in learners.items():
+            count, start, cpu = 0, time.perf_counter(), time.process_time()
+            while time.perf_counter() - start < seconds / (2 * rounds) or count < 3:
+                learner.update(rl, demo)
+                count += 1
+            rates[path].append(count / max(time.process_time() - cpu, 1e-9))
+    eager, fused = (sorted(rates[p])[len(rates[p]) // 2] for p in ("eager", "fused"))
+    speedup = fused / eager
+    return {
+        "eager_updates_per_s": round(eager, 1),
+        "fused_updates_per_s": round(fused, 1),
+        "fused_speedup": round(speedup, 3),
+        "min_speedup": AUTO_MIN_SPEEDUP,
+        "chose": "fused" if speedup >= AUTO_MIN_SPEEDUP else "eager",
+    }
