@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,6 +126,23 @@ def test_compiled_updates_equal_the_eager_ones() -> None:
         assert (compiled.phases.compile_s is None) == (step == 1)
     assert compiled.phases.critic is not Phases().critic, "the phases were compiled"
     assert compiled.phases.note is not None and "update compiled after 1 steps" in compiled.phases.note
+
+
+def test_compiled_waits_long_for_a_cold_cache_and_briefly_for_a_warm_one(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from qcsac.learn import fused
+
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path))
+    assert fused.Phases.for_run(TrainSettings(update_path="fused"), OBS, ACT).compile_after is None
+    compiled = TrainSettings(update_path="compiled")
+    cold = fused.Phases.for_run(compiled, OBS, ACT)
+    assert cold.compile_after == fused.COMPILE_AFTER
+    cold.compiled(1.0)  # what the compiling step notes: the shapes are cached now
+    assert cold.note is not None and str(tmp_path) in cold.note
+    assert fused.Phases.for_run(compiled, OBS, ACT).compile_after == fused.WARM_COMPILE_AFTER
+    other_width = TrainSettings(update_path="compiled", hidden=128)
+    assert fused.Phases.for_run(other_width, OBS, ACT).compile_after == fused.COMPILE_AFTER
 
 
 def test_fused_path_is_fp32_only() -> None:

@@ -22,14 +22,16 @@ no optimiser in them) compiled by inductor (:class:`Phases`), which fuses the el
 work between the matmuls into a few C++ loops and calls the matmuls directly. It compiles
 only once a run has taken :data:`COMPILE_AFTER` steps, so a short run never waits for it;
 the compiled code is cached in ``data/cache/inductor`` (:func:`qcsac._cache.cache_dir`),
-so a second run with the same shapes starts in seconds.
+so a later run with the same shapes compiles after :data:`WARM_COMPILE_AFTER` steps, in seconds.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, NamedTuple, Protocol
 
 import torch
@@ -41,10 +43,15 @@ from qcsac.learn.qnfd import critic_batch
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch
 
-COMPILE_AFTER = 30_000
-"""Fused steps a ``compiled`` run takes before it compiles: by then the fused path has saved
-more time over eager (~1.3×, about 100 s at width 128) than a compile without a cache takes
-(~50 s on the measured EPYC), so compiling never makes a run slower than eager."""
+COMPILE_AFTER = 60_000
+"""Fused steps a ``compiled`` run takes before it compiles when this step's shapes were never
+compiled here (counted per process): by then the fused path has saved more time over eager
+(1.2–1.4×: at width 128 about 290 s from a quiet core's 53.6 updates/s) than the slowest
+compile without a cache measured (53–216 s on the EPYC under load), so compiling never
+makes a run slower than eager."""
+WARM_COMPILE_AFTER = 2_000
+"""The same once a run with the same shapes compiled here: the compile then loads from the
+cache in ~5 s, which 2,000 fused steps have saved over eager."""
 # Inductor reads its cache folder once, from the environment, when torch._dynamo is first
 # imported (the fused Adam's first step does): so it is named here, at import, unless given.
 os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", str(cache_dir() / "inductor"))
@@ -299,7 +306,21 @@ class Phases:
     """The critic and actor phases a fused step calls: plain, or (``compile_after`` not None)
     compiled by inductor from the step after ``compile_after`` steps on."""
 
-    def __init__(self, compile_after: int | None = None) -> None:
+    @classmethod
+    def for_run(cls, settings: TrainSettings, observation_size: int, action_size: int) -> Phases:
+        """A run's phases: plain, or for ``update_path="compiled"`` compiled after
+        :data:`COMPILE_AFTER` steps (:data:`WARM_COMPILE_AFTER` where these shapes compiled before)."""
+        if settings.update_path != "compiled":
+            return cls()
+        s = settings
+        shapes = (s.method, s.uses_qnfd, s.uses_qco, s.hidden, s.batch_size, s.demo_batch_size, s.device)
+        key = repr((torch.__version__, observation_size, action_size, *shapes))
+        phases = cls(COMPILE_AFTER, key)
+        if phases.marker is not None and phases.marker.exists():
+            phases.compile_after = WARM_COMPILE_AFTER
+        return phases
+
+    def __init__(self, compile_after: int | None = None, key: str | None = None) -> None:
         self.critic: Callable[..., Any] = _critic_phase
         self.actor: Callable[..., Any] = _actor_phase
         self.compile_after = compile_after
@@ -310,6 +331,9 @@ class Phases:
         self._counted = (0, 0)
         self.note: str | None = None
         """A line for the progress output once the step is compiled; the trainer takes it."""
+        digest = None if key is None else hashlib.sha256(key.encode()).hexdigest()[:16]
+        self.marker = None if digest is None else Path(os.environ["TORCHINDUCTOR_CACHE_DIR"]) / "qcsac" / digest
+        """Written after a compile: these shapes are in inductor's cache."""
 
     def step_starts(self) -> bool:
         """Counts a step; True for the one that compiles."""
@@ -334,6 +358,9 @@ class Phases:
         source = f"{self.cache_hits} of {self.cache_hits + misses} graphs from the cache"
         where = os.environ["TORCHINDUCTOR_CACHE_DIR"]
         self.note = f"update compiled after {self.compile_after} steps in {seconds:.1f} s ({source}, {where})"
+        if self.marker is not None:
+            self.marker.parent.mkdir(parents=True, exist_ok=True)
+            self.marker.touch()
 
 
 def update(

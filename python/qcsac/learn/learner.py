@@ -62,7 +62,7 @@ class Learner:
         self.generator.manual_seed(settings.seed)
         self.stats = torch.zeros(len(STAT_NAMES), dtype=torch.float64)
         self.updates_since_read = 0
-        self.phases = fused.Phases(fused.COMPILE_AFTER if settings.update_path == "compiled" else None)
+        self.phases = fused.Phases.for_run(settings, observation_size, action_size)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
