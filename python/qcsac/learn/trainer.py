@@ -99,8 +99,9 @@ class Trainer:
     ) -> None:
         """A new run in ``out`` or, with ``resume`` (a loaded checkpoint), the saved one
         continued. Nothing is written before the settings, device, simulator config
-        and demonstrations have been checked. ``threads`` (torch's) and ``precision_check``
-        (train's measured bf16 check) are recorded with the CPU in ``config.json``."""
+        and demonstrations have been checked. ``threads`` (torch's), ``precision_check``
+        (train's measured bf16 check) and ``update_path_check`` (``--update-path auto``'s
+        timing) are recorded with the CPU in ``config.json``."""
         self.out = out
         self.threads = torch.get_num_threads() if threads is None else threads
         if resume is not None:
