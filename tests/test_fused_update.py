@@ -110,6 +110,7 @@ def test_fused_updates_equal_the_eager_ones(name: str, dtype: torch.dtype) -> No
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # a compile without inductor's cache took 1-4 minutes on the loaded 2-core EPYC
 def test_compiled_updates_equal_the_eager_ones() -> None:
     """The compiled path: plain fused steps first, compiled from step ``compile_after + 1``
     (inductor, cached in data/cache/inductor), with a progress note saying how long it took."""
