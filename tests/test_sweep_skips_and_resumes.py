@@ -86,16 +86,17 @@ EVERY_SETTING: dict[str, Any] = {
     "learning_starts": 64, "target_entropy": -1.5, "initial_alpha": 0.5, "bc_lambda": 0.2,
     "bc_action_clip": 0.99, "fer_scale": 0.25, "demos": "d.npz", "demo_capacity": 10, "eval_every": 5,
     "eval_episodes": 3, "checkpoint_every": 4, "status_every": 2, "config": {"road": {"friction": 1.0}},
-    "log_std_bound": "clip",
+    "log_std_bound": "clip", "update_path": "eager",
 }  # fmt: skip
-"""A value other than the default for every setting (the method apart: an ablation is QC-SAC's)."""
+"""A value other than the default for every setting (the method apart: an ablation is QC-SAC's;
+the update path apart: the fast paths compute in fp32, and the precision here is bf16)."""
 
 
 def test_train_flags_give_train_the_same_settings(tmp_path: Path) -> None:
     # Every setting the sweep writes, train's parser reads back to the same value and type,
     # and the sweep's own --set reads the same text to the same value.
     assert set(EVERY_SETTING) == {f.name for f in dataclasses.fields(TrainSettings)}
-    assert all(v != getattr(TrainSettings(), k) for k, v in EVERY_SETTING.items() if k != "method")
+    assert all(v != getattr(TrainSettings(), k) for k, v in EVERY_SETTING.items() if k not in ("method", "update_path"))
     spec = grid.specs_from([EVERY_SETTING], tmp_path)[0]
     flags = spec.train_flags()
     parsed = vars(train_parser().parse_args(flags))

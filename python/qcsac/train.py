@@ -28,7 +28,7 @@ from typing import Any
 
 from qcsac._cli import INTERRUPTED, Parser, UsageError, plain, run
 from qcsac.learn import flags
-from qcsac.learn.settings import PRECISIONS, RESUMABLE, TrainSettings, field_docs
+from qcsac.learn.settings import RESUMABLE, TrainSettings, field_docs
 from qcsac.run_folder import CHECKPOINT, POLICY, write_summary
 from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE
 
@@ -64,9 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
         help_text = f"{plain(docs[f.name])} (default: {shown})"
         if f.name == "precision":
             help_text += "; auto: bf16 where this CPU runs it faster (measured), else fp32"
+        if f.name == "update_path":
+            help_text += "; auto: fused where it is at least 1.1x faster on this CPU (measured), else eager"
         kwargs = flags.argument(f.name)
-        if f.name == "precision":  # resolved to a TrainSettings precision before the run starts
-            kwargs["choices"] = (*PRECISIONS, "auto")
+        if f.name in ("precision", "update_path"):  # resolved to a TrainSettings value before the run starts
+            kwargs["choices"] = (*kwargs["choices"], "auto")
         # SUPPRESS: only flags actually given reach the settings, so a resume can tell them apart.
         kwargs.update(default=argparse.SUPPRESS, help=help_text.replace("%", "%%"))
         parser.add_argument(flags.flag(f.name), **kwargs)
@@ -152,11 +154,24 @@ def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
         check_memory(settings)
         return Trainer(settings, args.resume, resume=state, threads=args.threads)
     precision_check = resolve_precision(given, args.force_precision)
+    update_path_check = None
+    if given.get("update_path") == "auto":
+        from qcsac.learn import update_check
+
+        update_path_check = update_check.measure(TrainSettings(**{**given, "update_path": "eager"}))
+        given["update_path"] = update_path_check["chose"]
     settings = TrainSettings(**given)
     check_memory(settings)
     out = args.out or Path("runs") / f"{settings.method}-{settings.ablation}-{settings.seed}"
     check_out(out)
-    return Trainer(settings, out, force=args.force, threads=args.threads, precision_check=precision_check)
+    return Trainer(
+        settings,
+        out,
+        force=args.force,
+        threads=args.threads,
+        precision_check=precision_check,
+        update_path_check=update_path_check,
+    )
 
 
 def _main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from qcsac._cli import json_object
-from qcsac.learn.settings import ABLATIONS, LOG_STD_BOUNDS, METHODS, PRECISIONS, TrainSettings
+from qcsac.learn.settings import ABLATIONS, LOG_STD_BOUNDS, METHODS, PRECISIONS, UPDATE_PATHS, TrainSettings
 
 DEFAULTS = TrainSettings()
 FIELDS = tuple(f.name for f in dataclasses.fields(TrainSettings))
@@ -27,6 +27,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "device": ("cpu", "cuda"),
     "precision": PRECISIONS,
     "log_std_bound": LOG_STD_BOUNDS,
+    "update_path": UPDATE_PATHS,
 }
 """Settings whose value is one of a few words."""
 JSON = ("config",)

@@ -27,6 +27,12 @@ untrained actor starts at σ ≈ e^−1.5); ``clip``, a hard clip to [−20, 2] 
 
 """Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
 
+UPDATE_PATHS = ("eager", "fused", "compiled")
+"""How a gradient step is computed (docs/learners.md, Update path): ``eager``, torch's
+autograd over the networks' modules (every run before the field existed); ``fused``,
+hand-derived gradients of the same losses (:mod:`qcsac.learn.fused`), equal to round-off;
+``compiled``, the fused step compiled by inductor once the run is long enough."""
+
 
 @dataclass
 class TrainSettings:
@@ -53,6 +59,10 @@ class TrainSettings:
     precision: str = "fp32"
     """Arithmetic of the gradient step's network passes: ``fp32``, or ``bf16`` (bfloat16 matmuls and
     activations; weights, optimiser state, targets and losses stay fp32; acting stays fp32)."""
+    update_path: str = "eager"
+    """How the gradient step is computed: ``eager`` (autograd), ``fused`` (hand-derived gradients of
+    the same losses, equal to round-off, faster on a CPU) or ``compiled`` (fused, compiled by torch's
+    inductor after 30,000 steps, cached in data/cache/inductor); fused and compiled are fp32 only."""
     hidden: int = 256
     """Width of both hidden layers of the actor and of each critic."""
     log_std_bound: str = "squash"
@@ -111,6 +121,12 @@ class TrainSettings:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.log_std_bound not in LOG_STD_BOUNDS:
             raise ValueError(f"log_std_bound must be one of {LOG_STD_BOUNDS}, got {self.log_std_bound!r}")
+        if self.update_path not in UPDATE_PATHS:
+            raise ValueError(f"update_path must be one of {UPDATE_PATHS}, got {self.update_path!r}")
+        if self.update_path != "eager" and self.precision != "fp32":
+            raise ValueError(
+                f"update_path {self.update_path} computes in fp32; precision {self.precision} needs update_path eager"
+            )
         if self.ablation != "full" and self.method != "qcsac":
             raise ValueError("--ablation applies to qcsac; use --qnfd/--sddu for the other methods")
         if self.method == "bc" and self.qnfd:

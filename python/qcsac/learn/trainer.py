@@ -108,11 +108,13 @@ class Trainer:
         force: bool = False,
         threads: int | None = None,
         precision_check: dict[str, Any] | None = None,
+        update_path_check: dict[str, Any] | None = None,
     ) -> None:
         """A new run in ``out`` or, with ``resume`` (a loaded checkpoint), the saved one
         continued. Nothing is written before the settings, device, simulator config
-        and demonstrations have been checked. ``threads`` (torch's) and ``precision_check``
-        (train's measured bf16 check) are recorded with the CPU in ``config.json``."""
+        and demonstrations have been checked. ``threads`` (torch's), ``precision_check``
+        (train's measured bf16 check) and ``update_path_check`` (``--update-path auto``'s
+        timing) are recorded with the CPU in ``config.json``."""
         self.out = out
         self.precision_check = precision_check
         self.threads = torch.get_num_threads() if threads is None else threads
@@ -150,7 +152,9 @@ class Trainer:
         provenance = (
             resume_provenance(self.threads)
             if resume is not None
-            else run_provenance(settings, self.threads, precision_check, self.sim.config(), demos_from)
+            else run_provenance(
+                settings, self.threads, precision_check, self.sim.config(), demos_from, update_path_check
+            )
         )
         self._lock = RunLock(out)
         made = _make_folder(out)
@@ -206,6 +210,9 @@ class Trainer:
                     )
                     if fps is not None:
                         self.log.rate(self.env_steps, fps)
+                    if self.learner.phases.note is not None:
+                        shown.note(self.learner.phases.note)
+                        self.learner.phases.note = None
                     if crossed(before, self.episodes_done, s.eval_every):
                         summary = self.evaluate_held_out()
                         self.log.evaluation(self.env_steps, summary)
