@@ -46,22 +46,18 @@ def play(run: Path, out: Path, episodes: int) -> None:
 
     from qcsac.policy import load_policy
     from qcsac.scoring import evaluation_batch, test_sim_seed
+    from qcsac.sim import FirstEpisodes
 
     torch.set_num_threads(1)
     policy = load_policy(run)
     sim, obs = evaluation_batch(episodes, test_sim_seed(0), threads=1)
     last_obstacle_x = np.array([sim.scene(k)["obstacles"][:, 2].max() for k in range(episodes)])
-    ended = np.zeros(episodes, dtype=np.int8)
-    returns = np.zeros(episodes)
+    played = FirstEpisodes(sim, obs, lambda o, _: policy(o))
     actions, xs = [], []
-    while (ended == 0).any():
-        action = np.asarray(policy(obs), dtype=np.float32)
-        obs, reward, _, _, info = sim.step(action)
-        running = ended == 0
-        actions.append(np.where(running[:, None], action, np.nan))
-        xs.append(np.where(running, sim.vehicle_state(last_step=True)["x"], np.nan))
-        returns[running] += reward[running]
-        ended[(info["outcome"] != 0) & running] = info["outcome"][(info["outcome"] != 0) & running]
+    for step in played:
+        actions.append(np.where(step.running[:, None], step.actions, np.nan))
+        xs.append(np.where(step.running, sim.vehicle_state(last_step=True)["x"], np.nan))
+    ended, returns = played.outcome, played.returns
     np.savez(
         out,
         outcomes=ended,
