@@ -187,8 +187,13 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
     return rows
 
 
+def _won(test: dict[str, Any]) -> np.ndarray:
+    """(scenarios,) True where the scored run succeeded."""
+    return np.array([outcome == Outcome.SUCCESS.label for outcome in test["episode_outcomes"]], dtype=bool)
+
+
 def _successes(test: dict[str, Any]) -> set[int]:
-    return {k for k, outcome in enumerate(test["episode_outcomes"]) if outcome == Outcome.SUCCESS.label}
+    return {int(k) for k in np.flatnonzero(_won(test))}
 
 
 def _pct(x: float | None) -> str:
@@ -249,8 +254,7 @@ def _success_matrix(runs: list[RunRecord]) -> np.ndarray | None:
     tests = [r.test for r in runs]
     if not tests or any(t is None or "episode_outcomes" not in t for t in tests):
         return None
-    won = Outcome.SUCCESS.label
-    return np.array([[o == won for o in t["episode_outcomes"]] for t in tests if t is not None], dtype=float)
+    return np.array([_won(t) for t in tests if t is not None], dtype=float)
 
 
 def paired_tests(groups: dict[str, list[RunRecord]]) -> list[dict[str, Any]]:
