@@ -7,16 +7,16 @@ import pytest
 
 from qcsac._sim import outcome_names
 from qcsac.sim import (
+    BENCHMARKS,
     ENDING_LABELS,
     ENDINGS,
-    FAILURE_LABELS,
-    FAILURES,
     OBSERVATION_SIZE,
     REWARD_TERMS,
     BatchSim,
     FirstEpisodes,
     Outcome,
     default_config,
+    rules,
 )
 
 
@@ -68,9 +68,20 @@ def test_seed_none_draws_a_seed_that_reproduces() -> None:
 
 def test_outcome_sets_are_the_simulators_endings_and_failures() -> None:
     assert ENDING_LABELS == tuple(outcome_names()[1:]) == tuple(o.label for o in ENDINGS)
-    assert tuple(o.label for o in FAILURES) == FAILURE_LABELS
-    assert set(ENDINGS) - set(FAILURES) == {Outcome.SUCCESS}
-    assert Outcome.RUNNING not in ENDINGS and Outcome.TIMEOUT in FAILURES
+    for benchmark in BENCHMARKS:
+        r = rules(benchmark)
+        assert tuple(o.label for o in r.failures) == r.failure_labels
+        assert set(r.endings) - set(r.failures) == {Outcome.SUCCESS}
+        assert Outcome.RUNNING not in r.endings and Outcome.TIMEOUT in r.failures
+    # no_grip is v3's alone: a v2 score has no such column.
+    assert set(rules("v3").endings) - set(rules("v2").endings) == {Outcome.NO_GRIP}
+    assert set(ENDINGS) == set(rules("v3").endings)
+    with pytest.raises(ValueError, match="benchmark must be one of v2, v3, got 'v4'"):
+        rules("v4")
+    with pytest.raises(ValueError, match="benchmark"):
+        BatchSim(1, benchmark="v4")
+    with pytest.raises(ValueError, match="not a setting"):
+        BatchSim(1, config={"benchmark": "v2"})
 
 
 def test_first_episodes_tallies_each_envs_first_episode_alone() -> None:

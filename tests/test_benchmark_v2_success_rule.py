@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from qcsac.oracle.audit import footprint_rear_x, pass_steps
 from qcsac.oracle.labels import Label, _obstacle_end, find_labels
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, Outcome, default_config
+from qcsac.sim import BENCHMARKS, BatchSim, Outcome, default_config
 
 CONFIG = default_config()
 GRIP = CONFIG["termination"]["grip_side_slip"]
@@ -28,7 +28,7 @@ STREAK = CONFIG["termination"]["grip_steps"]
 @pytest.fixture(scope="module")
 def avoidable() -> list[Label]:
     """The avoidable scenarios of the default test set, from the packaged labels."""
-    found = find_labels(0, 500)
+    found = find_labels(0, 500, benchmark="v2")
     assert found is not None, "the default test set's labels ship with the package"
     return [label for label in found[0].labels if label.avoidable]
 
@@ -53,7 +53,7 @@ def _play(
     ``after[i]`` to the end (with ``keep_steering``, only ``after``'s pedal: the label's
     steering rates go on); returns each first episode's outcome, speed and rear x at its end."""
     n = len(labels)
-    sim = BatchSim(n, seed=0, threads=1)
+    sim = BatchSim(n, seed=0, threads=1, benchmark="v2")
     obs = sim.reset(scenarios=[label.scenario for label in labels])
     outcome = np.zeros(n, dtype=np.int8)
     switched = np.zeros(n, dtype=bool)
@@ -76,15 +76,16 @@ def _play(
     return {"outcome": outcome, "speed": speed, "rear": rear}
 
 
-def test_the_version_is_v2() -> None:
-    assert BENCHMARK_VERSION == "v2"
+def test_v2_runs_beside_v3() -> None:
+    assert BENCHMARKS == ("v2", "v3")
+    assert BatchSim(1, seed=0, benchmark="v2").benchmark == "v2"
 
 
 def test_an_oracle_solution_then_full_braking_to_rest_succeeds(solved: list[Label]) -> None:
     # The oracle drives until every obstacle is passed and the car runs straight again
     # (full braking locks the wheels, which then cannot steer: no ABS), then brakes fully
     # with the steering wheel held until the car stands.
-    passing = pass_steps(solved, CONFIG, threads=1)
+    passing = pass_steps(solved, CONFIG, threads=1, benchmark="v2")
 
     def settled(t: int, obs: NDArray[np.float32]) -> NDArray[np.bool_]:
         straight: NDArray[np.bool_] = (np.abs(obs[:, 5]) < np.radians(0.5)) & (np.abs(obs[:, 6]) < np.radians(1.0))
@@ -113,16 +114,19 @@ def test_the_same_scenarios_brought_to_rest_before_the_last_obstacle_stall(avoid
     assert (r["rear"][stalled] <= end[stalled]).all()
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_no_episode_runs_on_past_every_obstacle_with_100_grip_steps(solved: list[Label], seed: int) -> None:
+@pytest.mark.parametrize(("seed", "benchmark"), [(0, "v2"), (1, "v2"), (0, "v3")])
+def test_no_episode_runs_on_past_every_obstacle_with_100_grip_steps(
+    solved: list[Label], seed: int, benchmark: str
+) -> None:
     # Oracle solutions up to a random step, then random drivers (smooth random pedal and
     # steering rate, some gentle, some wild) until the 30 s limit; plus plain uniform noise.
+    # v3 keeps v2's success rule (its grip window only ends episodes that have not succeeded).
     rng = np.random.default_rng(seed)
     n = len(solved)
     switch = rng.integers(0, 120, size=n)
     scale = rng.choice([0.05, 0.2, 1.0], size=(n, 1))
     bias = rng.uniform(-0.5, 0.3, size=(n, 1))
-    sim = BatchSim(n, seed=0, threads=1)
+    sim = BatchSim(n, seed=0, threads=1, benchmark=benchmark)
     sim.reset(scenarios=[label.scenario for label in solved])
     end = _obstacle_end([label.scenario for label in solved], CONFIG)
     streak = np.zeros(n, dtype=np.int64)

@@ -46,13 +46,16 @@ def test_cli_refuses_unknown_settings(tmp_path: Path, capsys: pytest.CaptureFixt
 def test_builtin_set_is_made_once_and_cached(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv(_cache.CACHE_ENV, str(tmp_path))
     monkeypatch.setattr(builtin, "BUILTIN_EPISODES", 3)
-    path = builtin.builtin_path()
+    path = builtin.builtin_path("v3")
     assert path.parent == tmp_path and load(path).num_episodes == 3
     made = path.stat().st_mtime_ns
-    assert builtin.builtin_path() == path and path.stat().st_mtime_ns == made
+    assert builtin.builtin_path("v3") == path and path.stat().st_mtime_ns == made
     path.write_bytes(b"damaged")
-    assert load(builtin.builtin_path()).num_episodes == 3
+    assert load(builtin.builtin_path("v3")).num_episodes == 3
     assert load(path).settings["seed"] == builtin.BUILTIN_SEED
+    # Each version has its own set, recorded under its rules and saying which.
+    v2 = builtin.builtin_path("v2")
+    assert v2 != path and load(v2).benchmark == "v2" and load(path).benchmark == "v3"
 
 
 def test_cache_dir_defaults_to_the_checkout(monkeypatch: pytest.MonkeyPatch) -> None:

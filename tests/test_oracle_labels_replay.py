@@ -28,7 +28,7 @@ from qcsac.oracle.labels import (
 )
 from qcsac.oracle.replay import roll_out
 from qcsac.scoring import EVAL_SEED_BASE, evaluation_batch, evaluation_scenarios, split_by_avoidability
-from qcsac.sim import BENCHMARK_VERSION, Outcome, config_digest, default_config
+from qcsac.sim import Outcome, config_digest, default_config
 
 EPISODES = 6
 POLICY = Path(__file__).resolve().parents[1] / "results" / "v0" / "first-run" / "qcsac-0"
@@ -38,7 +38,7 @@ SMALL_CEM = CemSettings(candidates=8, iterations=2)
 
 @pytest.fixture(scope="module")
 def labels() -> Labels:
-    return label_scenarios(evaluation_scenarios(EPISODES, 0), seed=0, cem_settings=SMALL_CEM, threads=1)
+    return label_scenarios(evaluation_scenarios(EPISODES, 0), seed=0, cem_settings=SMALL_CEM, threads=1, benchmark="v3")
 
 
 def test_labels_are_the_evaluated_scenarios(labels: Labels) -> None:
@@ -50,7 +50,7 @@ def test_labels_are_the_evaluated_scenarios(labels: Labels) -> None:
 def test_each_found_sequence_succeeds_bit_for_bit_in_the_evaluation_env(labels: Labels) -> None:
     # The evaluation's batch plays test episode k in env k, unpinned: the labels' actions
     # must give the same success there, on the same step, reaching the same observation.
-    sim, _ = evaluation_batch(EPISODES, EVAL_SEED_BASE + 0)
+    sim, _ = evaluation_batch(EPISODES, EVAL_SEED_BASE + 0, benchmark="v3")
     found = [label for label in labels.labels if label.avoidable]
     length = max(len(label.actions) for label in found if label.actions is not None)
     plan = np.zeros((length, EPISODES, 2), dtype=np.float32)
@@ -77,7 +77,7 @@ def test_replay_of_a_label_file_round_trip(labels: Labels, tmp_path: Path) -> No
     again = load_labels(path)
     assert again.avoidable.tolist() == labels.avoidable.tolist()
     found = [label for label in again.labels if label.avoidable]
-    outcome, steps, _ = replay(found, threads=1)
+    outcome, steps, _ = replay(found, threads=1, benchmark="v3")
     assert (outcome == Outcome.SUCCESS).all()
     assert steps.tolist() == [len(label.actions) for label in found if label.actions is not None]
 
@@ -85,7 +85,8 @@ def test_replay_of_a_label_file_round_trip(labels: Labels, tmp_path: Path) -> No
 def test_an_obstacle_at_the_plate_is_not_found_and_an_easy_one_is_avoidable() -> None:
     impossible = {"kick_impulse": 1400.0, "obstacles": [{"distance": 0.5, "lane": 1}], "ego_lane": 1}
     easy = {"kick_impulse": 0.0, "obstacles": [{"distance": 40.0, "lane": 1}], "ego_lane": 1}
-    result = label_scenarios([impossible, easy], cem_settings=CemSettings(candidates=4, iterations=1), threads=1)
+    small = CemSettings(candidates=4, iterations=1)
+    result = label_scenarios([impossible, easy], cem_settings=small, threads=1, benchmark="v3")
     assert result.avoidable.tolist() == [False, True]
     assert result.labels[1].method == "bank"
     assert result.summary()["not_found"] == 1
@@ -95,7 +96,7 @@ def test_a_bank_manoeuvre_changes_to_its_target_lane() -> None:
     config = default_config()
     pin = {"kick_impulse": 0.0, "obstacles": [], "ego_lane": 1}
     plan = [manoeuvres.Manoeuvre(lane, 0.0, 0.04, 0.0, 0.0) for lane in (0, 2)]
-    r = roll_out([pin, pin], manoeuvres.controller(plan, np.array([1, 1]), config), 80, threads=1)
+    r = roll_out([pin, pin], manoeuvres.controller(plan, np.array([1, 1]), config), 80, threads=1, benchmark="v3")
     # Lane 0 is to the right (d < 0), lane 2 to the left, 3.5 m from the start; after 4 s
     # the car holds the new lane's centre.
     assert r.d_end[0] == pytest.approx(-3.5, abs=0.3) and r.d_end[1] == pytest.approx(3.5, abs=0.3)
@@ -104,20 +105,28 @@ def test_a_bank_manoeuvre_changes_to_its_target_lane() -> None:
 
 def test_labels_are_cached_by_config_seed_and_count(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("QCSAC_CACHE", str(tmp_path))
-    first, path = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1)
+    first, path = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1, benchmark="v3")
     assert path.parent == tmp_path and path.is_file()
     stamp = path.stat().st_mtime_ns
-    second, again = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1)
+    second, again = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1, benchmark="v3")
     assert again == path and path.stat().st_mtime_ns == stamp
     assert second.avoidable.tolist() == first.avoidable.tolist()
-    _, other = label_test_scenarios(2, 1, cem_settings=SMALL_CEM, threads=1)
+    _, other = label_test_scenarios(2, 1, cem_settings=SMALL_CEM, threads=1, benchmark="v3")
     assert other != path
+    # Each version's labels are its own file: the version is in the digest the name carries.
+    v2, v2_path = label_test_scenarios(2, 0, cem_settings=SMALL_CEM, threads=1, benchmark="v2")
+    assert v2_path != path and v2.config_digest != first.config_digest
 
 
 def test_split_by_avoidability_counts_by_hand() -> None:
     outcomes = [Outcome.SUCCESS, Outcome.COLLISION, Outcome.COLLISION, Outcome.SPIN, Outcome.SUCCESS]
     avoidable = np.array([True, True, False, False, False])
-    split = split_by_avoidability(outcomes, avoidable)
+    split = split_by_avoidability(outcomes, avoidable, benchmark="v2")
+    assert "no_grip" not in split["failures"]
+    assert split_by_avoidability(outcomes, avoidable, benchmark="v3")["failures"]["no_grip"] == {
+        "avoidable": 0,
+        "not_found": 0,
+    }
     assert split["avoidable"] == 2
     assert split["success_among_avoidable"] == 0.5
     assert split["success_on_not_found"] == 1
@@ -153,6 +162,8 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
         "1",
         "--threads",
         "1",
+        "--benchmark",
+        "v2",
         "--json",
         str(summary),
         "--out",
@@ -170,8 +181,10 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
     assert e["oracle"]["avoidable"] == s["avoidable"]
     assert sum(v["avoidable"] + v["not_found"] for v in e["oracle"]["failures"].values()) == e["fail"]
     # The JSON names what the score is of: benchmark, scenarios, simulator and weights.
-    assert e["benchmark"] == BENCHMARK_VERSION and e["eval_seed"] == 0 and e["episodes"] == 3
-    assert e["sim_seed"] == EVAL_SEED_BASE and e["config_digest"] == config_digest()
+    # The policy trained on v2 (by omission: before versions were named) and is scored there.
+    assert e["benchmark"] == "v2" and e["eval_seed"] == 0 and e["episodes"] == 3
+    assert "no_grip" not in e["outcomes"]
+    assert e["sim_seed"] == EVAL_SEED_BASE and e["config_digest"] == config_digest(benchmark="v2")
     assert e["policy_sha256"] == hashlib.sha256((policy / "policy.pt").read_bytes()).hexdigest()
     assert e["scenario_settings"]["scenario"] == default_config()["scenario"]
     # Labels that cover more episodes serve the first ones.
@@ -183,6 +196,7 @@ def test_oracle_and_evaluate_command_lines(tmp_path: Path) -> None:
         (("--seed", "1"), "do not cover"),
         (("--episodes", "4"), "do not cover"),
         (("--config", '{"road": {"friction": 0.6}}'), "another simulator"),
+        (("--benchmark", "v3"), "not benchmark v3"),
     ):
         r = run(*evaluate, *args, "--oracle", str(tmp_path / "l.json"))
         assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and words in r.stderr, r.stderr
@@ -199,16 +213,16 @@ def _labels(tmp_path: Path) -> list[dict[str, bool]]:
 def test_the_default_test_sets_labels_ship_with_the_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # An empty cache: evaluate still finds the packaged labels of seed 0, for any count up to 500.
     monkeypatch.setenv("QCSAC_CACHE", str(tmp_path))
-    found = find_labels(0, 500)
+    found = find_labels(0, 500, benchmark="v2")
     assert found is not None and found[1].parent == PACKAGED_DIR
     labels, _ = found
-    assert labels.config_digest == config_digest() and len(labels.labels) == 500
+    assert labels.config_digest == config_digest(benchmark="v2") and len(labels.labels) == 500
     assert 0.80 <= labels.avoidable.mean() <= 0.88
-    first = find_labels(0, 40)
+    first = find_labels(0, 40, benchmark="v2")
     assert first is not None and first[0].avoidable.tolist() == labels.avoidable[:40].tolist()
     # Their actions replay to success in the evaluation's scenarios (a sample of them).
     sample = [label for label in labels.labels if label.avoidable][::20]
-    outcome, steps, final = replay(sample, threads=1)
+    outcome, steps, final = replay(sample, threads=1, benchmark="v2")
     assert (outcome == Outcome.SUCCESS).all()
     assert steps.tolist() == [len(label.actions) for label in sample if label.actions is not None]
     assert [hashlib.sha256(f.tobytes()).hexdigest() for f in final] == [label.final_obs_sha256 for label in sample]

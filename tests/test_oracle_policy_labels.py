@@ -40,18 +40,18 @@ def test_a_policys_success_where_the_search_failed_is_a_label_that_replays(tmp_p
     outcomes = json.loads(score.read_text())["episode_outcomes"]
     won = [k for k, o in enumerate(outcomes) if o == "success"]
     assert won, "the committed policy succeeds somewhere in the first 20 test episodes"
-    found = find_search_labels(0, EPISODES)
+    found = find_search_labels(0, EPISODES, benchmark="v2")
     assert found is not None
     search, path = found
     k = won[0]
     # Pretend the search had found no way through scenario k.
     search.labels[k] = Label(k, search.labels[k].scenario, False)
-    extra = policy_successes(search, [run], load_policy, EPISODES, 0, threads=1)
+    extra = policy_successes(search, [run], load_policy, EPISODES, 0, threads=1, benchmark="v2")
     assert [label.episode for label in extra] == [k]
     (label,) = extra
     assert label.method == "policy" and label.source is not None
     assert label.source["run"] == str(run) and label.source["policy_sha256"] == file_digest(run / POLICY)
-    outcome, steps, _ = replay(extra, threads=1)
+    outcome, steps, _ = replay(extra, threads=1, benchmark="v2")
     assert outcome[0] == Outcome.SUCCESS and steps[0] == len(label.actions if label.actions is not None else [])
     merged = search.with_policy_labels(extra, tmp_path / "p.json")
     assert merged.avoidable[k] and merged.summary()["by_method"]["policy"] == 1
@@ -67,14 +67,14 @@ def test_a_policys_success_where_the_search_failed_is_a_label_that_replays(tmp_p
 
 
 def test_the_packaged_labels_include_scenario_103_proved_by_a_learner() -> None:
-    found = find_labels(0, 500)
+    found = find_labels(0, 500, benchmark="v2")
     assert found is not None
     labels, _ = found
     assert labels.summary()["avoidable"] == 418 and labels.summary()["by_method"]["policy"] == 1
     proved = labels.labels[103]
     assert proved.avoidable and proved.method == "policy" and proved.source is not None
     assert proved.source["run"].startswith("results/study-v2/runs/")
-    search = find_search_labels(0, 500)
+    search = find_search_labels(0, 500, benchmark="v2")
     assert search is not None and search[0].summary()["avoidable"] == 417, "the search's own file is unchanged"
 
 

@@ -39,7 +39,7 @@ from qcsac._cli import plain
 from qcsac.learn import checkpoint
 from qcsac.learn.settings import TrainSettings, field_docs
 from qcsac.learn.trainer import Trainer
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, config_digest
+from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, config_digest
 from qcsac.train import build_parser
 from qcsac.train import main as train_main
 
@@ -222,8 +222,12 @@ def test_config_json_records_provenance(demo_file: Path, tmp_path: Path) -> None
     assert versions["git_dirty"] in (True, False, None)
     # One digest of the simulator everywhere: the benchmark version and the full config.
     sim_config = BatchSim(1, seed=0, config={"road": {"friction": 0.6}}).config()
-    body = json.dumps({"benchmark": BENCHMARK_VERSION, "config": sim_config}, sort_keys=True)
-    assert digests["sim_config_sha256"] == hashlib.sha256(body.encode()).hexdigest() == config_digest(sim_config)
+    # A new run is on the default version, and says so.
+    assert config["settings"]["benchmark"] == DEFAULT_BENCHMARK == "v3"
+    body = json.dumps({"benchmark": "v3", "config": sim_config}, sort_keys=True)
+    digest = config_digest(sim_config, benchmark="v3")
+    assert digests["sim_config_sha256"] == hashlib.sha256(body.encode()).hexdigest() == digest
+    assert digest != config_digest(sim_config, benchmark="v2")
     assert digests["demo_set_sha256"] == hashlib.sha256(demo_file.read_bytes()).hexdigest()
 
 

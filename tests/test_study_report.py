@@ -189,8 +189,8 @@ def test_returns_sum_each_first_episode_to_its_last_step() -> None:
     def policy(obs: np.ndarray) -> np.ndarray:
         return np.tile(np.array([[-0.2, 0.3]], dtype=np.float32), (len(obs), 1))
 
-    outcomes, returns = play_episodes(policy, 5, sim_seed=11, threads=1)
-    sim = BatchSim(5, seed=11, threads=1)
+    outcomes, returns = play_episodes(policy, 5, sim_seed=11, threads=1, benchmark="v2")
+    sim = BatchSim(5, seed=11, threads=1, benchmark="v2")
     obs = sim.reset(seed=11)
     total = np.zeros(5)
     first_end: list[int | None] = [None] * 5

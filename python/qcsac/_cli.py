@@ -51,6 +51,20 @@ class Parser(argparse.ArgumentParser):
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def add_benchmark(parser: argparse.ArgumentParser, unset: str | None = None) -> None:
+    """``--benchmark {v2,v3}``: the rules' version a command plays by. Not given, it is
+    ``qcsac.sim.DEFAULT_BENCHMARK``, or None where ``unset`` says what that means (``"the run's"``)."""
+    from qcsac.sim import BENCHMARKS, DEFAULT_BENCHMARK
+
+    parser.add_argument(
+        "--benchmark",
+        choices=BENCHMARKS,
+        default=None if unset else DEFAULT_BENCHMARK,
+        help="benchmark version whose rules to play by: v2, the paper's (Table I, Fig. 7), or v3, with the "
+        f"grip window, for new work (default: {unset or DEFAULT_BENCHMARK})",
+    )
+
+
 def json_object(text: str) -> dict[str, Any]:
     """An argparse type: a JSON object (``--config '{"road": {"friction": 1.0}}'``)."""
     try:

@@ -8,21 +8,29 @@ from numpy.typing import NDArray
 
 __all__ = [
     "ACTION_SIZE",
-    "BENCHMARK_VERSION",
+    "DEFAULT_BENCHMARK",
     "OBSERVATION_FIELDS",
     "REWARD_TERMS",
     "BatchSim",
     "BatchSnapshot",
+    "benchmark_outcomes",
+    "benchmarks",
     "outcome_names",
 ]
 
 ACTION_SIZE: Final[int]
-BENCHMARK_VERSION: Final[str]
+DEFAULT_BENCHMARK: Final[str]
 OBSERVATION_FIELDS: Final[list[str]]
 REWARD_TERMS: Final[list[str]]
 
 def outcome_names() -> list[str]:
     """The outcome names in code order: ``outcome_names()[code]``."""
+
+def benchmark_outcomes(benchmark: str) -> list[str]:
+    """The names of the outcomes an episode of ``benchmark`` can have, in code order."""
+
+def benchmarks() -> list[str]:
+    """The benchmark versions this build runs, oldest first."""
 
 @final
 class BatchSnapshot:
@@ -35,7 +43,9 @@ class BatchSim:
     ``seed=None`` draws a seed from the operating system (read it back from ``seed``);
     env i draws its scenarios from a stream fixed by (seed, i) alone. ``config`` holds
     nested overrides of ``default_config()``. ``threads`` defaults to the machine's cores
-    (at most ``num_envs``); results are bit-identical for any thread count.
+    (at most ``num_envs``); results are bit-identical for any thread count. ``benchmark``
+    names the rules' version (``"v2"`` or ``"v3"``, default ``DEFAULT_BENCHMARK``): a rule
+    set, not a setting, so no override changes it.
     """
 
     def __new__(
@@ -45,12 +55,16 @@ class BatchSim:
         config: Mapping[str, Any] | None = None,
         *,
         threads: int | None = None,
+        benchmark: str | None = None,
     ) -> BatchSim: ...
     @staticmethod
     def default_config() -> dict[str, Any]:
         """The benchmark's full default settings, read from Rust."""
     def config(self) -> dict[str, Any]:
         """This batch's full settings (the defaults with its overrides merged in)."""
+    @property
+    def benchmark(self) -> str:
+        """The benchmark version whose rules this batch plays by (``"v3"``)."""
     @property
     def num_envs(self) -> int: ...
     @property

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from qcsac._cli import Parser, UsageError, json_object
+from qcsac._cli import Parser, UsageError, add_benchmark, json_object
 from qcsac._cli import run as run_cli
 from qcsac.extras import require
 
@@ -42,7 +42,7 @@ except ImportError:  # without pygame, main() and run() name the extra that brin
 from qcsac.demos.dataset import DemoDataset, Episode
 from qcsac.demos.generate import versions
 from qcsac.demos.storage import load, save
-from qcsac.sim import OUTCOME_LABELS, BatchSim
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, BatchSim
 from qcsac.topdown import RENDER_FPS, draw_scene
 
 PROG = "python -m qcsac.drive"
@@ -69,8 +69,10 @@ def run(
     realtime: bool = True,
     scale: float = 1.5,
     tick_hook: Callable[[int], None] | None = None,
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> DemoDataset:
-    """Drives until the person quits (or ``episodes`` are recorded); returns the dataset at ``record``.
+    """Drives until the person quits (or ``episodes`` are recorded) under version ``benchmark``'s
+    rules; returns the dataset at ``record`` (an existing one must be of that version).
 
     ``tick_hook(tick)`` runs before each frame's events are read, so a test can post them.
     """
@@ -78,7 +80,7 @@ def run(
     pygame.display.init()
     pygame.font.init()
     try:
-        return _Recorder(record, controls, driver, seed, config, scale).loop(episodes, realtime, tick_hook)
+        return _Recorder(record, controls, driver, seed, config, scale, benchmark).loop(episodes, realtime, tick_hook)
     finally:
         pygame.display.quit()
 
@@ -94,10 +96,11 @@ class _Recorder:
         seed: int | None,
         config: dict[str, Any] | None,
         scale: float,
+        benchmark: str,
     ) -> None:
         self.record = record
         self.controls = controls
-        self.sim = BatchSim(1, seed=seed, config=config, threads=1)
+        self.sim = BatchSim(1, seed=seed, config=config, threads=1, benchmark=benchmark)
         self.config = self.sim.config()
         self.dt = float(self.config["timing"]["control_dt"])
         self.scale = scale
@@ -115,10 +118,16 @@ class _Recorder:
         session = asdict(self.session)
         if self.record.exists():
             existing = load(self.record)
+            if existing.benchmark != self.sim.benchmark:
+                raise ValueError(
+                    f"{self.record} holds benchmark {existing.benchmark} episodes; "
+                    f"record {self.sim.benchmark} ones in another file"
+                )
             settings = {**existing.settings, "sessions": [*existing.settings.get("sessions", []), session]}
             return DemoDataset(**{**_fields(existing), "settings": settings})
         settings = {
             "source": "human",
+            "benchmark": self.sim.benchmark,
             "config_overrides": config or {},
             "config": self.config,
             "sessions": [session],
@@ -206,6 +215,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--driver", default=os.environ.get("USER", "anonymous"), help="who is driving")
     parser.add_argument("--seed", type=int, help="scenario seed (default: random, stored in the file)")
     parser.add_argument("--config", type=json_object, help="simulator overrides as JSON")
+    add_benchmark(parser, unset="an existing --record file's version, else v3")
     parser.add_argument("--episodes", type=int, help="stop after this many episodes")
     parser.add_argument("--joystick", type=int, help="pygame joystick index (gamepad or wheel); default keyboard")
     parser.add_argument("--steer-axis", type=int, default=0)
@@ -253,8 +263,12 @@ def _main(argv: list[str] | None = None) -> int:
     problem = display_problem()
     if problem is not None:
         raise UsageError(problem)
+    benchmark = args.benchmark or DEFAULT_BENCHMARK
     if args.record.exists():
-        load(args.record)  # a corrupt file is reported before the window opens
+        existing = load(args.record).benchmark  # a corrupt file is reported before the window opens
+        if args.benchmark not in (None, existing):
+            raise UsageError(f"--record {args.record} holds benchmark {existing} episodes, not {args.benchmark}")
+        benchmark = existing
     BatchSim(1, seed=0, config=args.config, threads=1)
     dataset = run(
         args.record,
@@ -264,6 +278,7 @@ def _main(argv: list[str] | None = None) -> int:
         config=args.config,
         episodes=args.episodes,
         scale=args.scale,
+        benchmark=benchmark,
     )
     print(json.dumps({**dataset.summary(), "out": str(args.record)}, indent=2))
     return 0

@@ -5,7 +5,8 @@ training's; prints success rate, successes and failures, and each failure outcom
 With the avoidability oracle's labels of the same scenarios (``--oracle PATH``, or
 found in the cache that ``python -m qcsac.oracle`` fills) it adds the success rate
 among the avoidable scenarios and splits each failure into avoidable and not found.
-``--video DIR`` records some of the evaluated episodes, successes and failures.
+``--video DIR`` records some of the evaluated episodes, successes and failures. A policy
+is scored on the benchmark version it was trained on unless ``--benchmark`` says otherwise.
 """
 
 from __future__ import annotations
@@ -14,20 +15,22 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
-from qcsac.policy import load_policy
+from qcsac.policy import load_policy, scoring_benchmark
 from qcsac.scoring import TEST_EPISODES, evaluation_scenarios, score, test_sim_seed
-from qcsac.sim import FAILURE_LABELS, Outcome
+from qcsac.sim import Outcome, rules
 
 
 def table(name: str, summary: dict[str, Any]) -> str:
-    """The Table I row as an aligned Markdown table (header, rule, row)."""
-    head = ["policy", "success rate", "success", "fail", *FAILURE_LABELS]
+    """The Table I row as an aligned Markdown table (header, rule, row): the failure columns of
+    the score's benchmark version."""
+    failures = rules(summary["benchmark"]).failure_labels
+    head = ["policy", "success rate", "success", "fail", *failures]
     o = summary["outcomes"]
     row = [name, f"{100 * summary['success_rate']:.1f}%", str(summary["success"]), str(summary["fail"])]
-    row += [str(o[f]) for f in FAILURE_LABELS]
+    row += [str(o[f]) for f in failures]
     width = [max(len(h), len(r)) for h, r in zip(head, row)]
     lines = [
         "| " + " | ".join(h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(head, width))) + " |",
@@ -50,7 +53,7 @@ def pick_videos(outcomes: list[Outcome], count: int) -> list[int]:
 
 
 def record_videos(
-    policy: Any, picked: list[int], seed: int, config: dict[str, Any] | None, out: Path, fmt: str
+    policy: Any, picked: list[int], seed: int, config: dict[str, Any] | None, out: Path, fmt: str, benchmark: str
 ) -> list[Path]:
     """Records the picked test episodes (pinned to their scenarios, so they replay exactly)."""
     from qcsac.recording import check_format, record_episodes
@@ -64,6 +67,7 @@ def record_videos(
         config=config,
         scenarios=[scenarios[k] for k in picked],
         fmt=check_format(fmt),
+        benchmark=benchmark,
     )
     named = []
     for k, path in zip(picked, paths):
@@ -80,6 +84,7 @@ def _main(argv: list[str] | None = None) -> int:
         "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed: which test set (default: 0)"
     )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
+    add_benchmark(parser, unset="the version the policy was trained on")
     parser.add_argument(
         "--oracle",
         type=Path,
@@ -108,12 +113,20 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
-    labels = None if args.no_oracle else labels_for(args.oracle, args.episodes, args.eval_seed, args.config)
-    summary, outcomes = score(policy, args.checkpoint, args.episodes, args.eval_seed, args.config, args.threads, labels)
+    benchmark = scoring_benchmark(args.checkpoint, args.benchmark)
+    labels = (
+        None
+        if args.no_oracle
+        else labels_for(args.oracle, args.episodes, args.eval_seed, args.config, benchmark=benchmark)
+    )
+    summary, outcomes = score(
+        policy, args.checkpoint, args.episodes, args.eval_seed, args.config, args.threads, labels, benchmark=benchmark
+    )
     if "oracle" not in summary and not args.no_oracle:
         print(
-            f"oracle: no labels of these {args.episodes} scenarios (evaluation seed {args.eval_seed}, this config); "
-            f"python -m qcsac.oracle --episodes {args.episodes} --seed {args.eval_seed} makes them",
+            f"oracle: no labels of these {args.episodes} scenarios (evaluation seed {args.eval_seed}, benchmark "
+            f"{benchmark}, this config); python -m qcsac.oracle --episodes {args.episodes} --seed {args.eval_seed} "
+            f"--benchmark {benchmark} makes them",
             file=sys.stderr,
         )
     print(table(str(args.checkpoint), summary))
@@ -123,12 +136,15 @@ def _main(argv: list[str] | None = None) -> int:
         print(
             f"oracle: {split['avoidable']}/{args.episodes} avoidable; success among them "
             f"{100 * split['success_among_avoidable']:.1f}%; failures avoidable / not found: "
-            + ", ".join(f"{f} {by[f]['avoidable']}/{by[f]['not_found']}" for f in FAILURE_LABELS)
+            + ", ".join(f"{f} {by[f]['avoidable']}/{by[f]['not_found']}" for f in rules(benchmark).failure_labels)
         )
     if args.video is not None:
         picked = pick_videos(outcomes, args.video_episodes)
         summary["videos"] = [
-            str(p) for p in record_videos(policy, picked, args.eval_seed, args.config, args.video, args.video_format)
+            str(p)
+            for p in record_videos(
+                policy, picked, args.eval_seed, args.config, args.video, args.video_format, benchmark
+            )
         ]
         print(f"videos: {len(picked)} episodes in {args.video}")
     if args.json is not None:

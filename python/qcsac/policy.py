@@ -4,7 +4,8 @@ Two kinds of file give the same deterministic callable, observations (N, 98) flo
 actions (N, 2) float32: a run of ``qcsac.train`` (its directory, ``policy.pt`` or
 ``checkpoint.pt``; π's mean action) and a Stable-Baselines3 model saved with
 ``model.save("x.zip")`` (``model.predict(obs, deterministic=True)``), so
-``qcsac.evaluate`` and ``qcsac.render`` score and show either.
+``qcsac.evaluate`` and ``qcsac.render`` score and show either, on the benchmark version
+the policy was trained on (:func:`trained_benchmark`) unless told otherwise.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from qcsac._io import warn
 from qcsac.extras import require
 from qcsac.run_folder import CHECKPOINT, policy_path
-from qcsac.sim import BatchSim
+from qcsac.sim import UNNAMED_BENCHMARK, BatchSim, check_benchmark
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor
@@ -64,6 +65,38 @@ def actor_shape(state: dict[str, Any]) -> tuple[int, int, int]:
     settings = state["settings"]
     sim = BatchSim(1, seed=0, config=settings.get("config") or None, threads=1)
     return sim.observation_size, sim.action_size, int(settings["hidden"])
+
+
+SB3_SUMMARY = "summary.json"
+"""What ``qcsac.bench.sb3_sac`` writes beside its ``model.zip``: the run's summary, its benchmark version included."""
+
+
+def trained_benchmark(path: str | Path) -> str | None:
+    """The benchmark version the policy at ``path`` was trained on, as its files record it:
+    a qcsac policy's settings, or the summary ``qcsac.bench.sb3_sac`` writes beside its model
+    zip (either names v2 by omission when written before versions were named); None where
+    nothing records it (another SB3 zip)."""
+    p = Path(path)
+    if p.is_file() and is_sb3_zip(p):
+        summary = p.with_name(SB3_SUMMARY)
+        if not summary.is_file():
+            return None
+        return check_benchmark(json.loads(summary.read_text()).get("benchmark", UNNAMED_BENCHMARK))
+    require("torch", "train", "Loading a qcsac policy")
+    from qcsac.learn import checkpoint
+
+    return check_benchmark(checkpoint.load(policy_file(p))["settings"].get("benchmark", UNNAMED_BENCHMARK))
+
+
+def scoring_benchmark(path: str | Path, asked: str | None) -> str:
+    """The version to score the policy at ``path`` on: ``asked``, else the one it was trained on;
+    a ValueError saying to name one where neither is known."""
+    if asked is not None:
+        return check_benchmark(asked)
+    trained = trained_benchmark(path)
+    if trained is None:
+        raise ValueError(f"{path} does not record the benchmark version it was trained on: name it with --benchmark")
+    return trained
 
 
 def policy_file(path: str | Path) -> Path:

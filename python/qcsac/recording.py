@@ -28,7 +28,7 @@ from PIL import Image
 
 from qcsac.drivers import EpisodicPolicy
 from qcsac.extras import require
-from qcsac.sim import OUTCOME_LABELS, BatchSim, FirstEpisodes, Outcome, Policy
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, BatchSim, FirstEpisodes, Outcome, Policy
 from qcsac.topdown import RENDER_FPS, FrameArray, Hud, View, contact_sheet, draw_scene
 
 VideoFormat = Literal["mp4", "gif"]
@@ -79,6 +79,7 @@ def play_episodes(
     config: dict[str, Any] | None = None,
     scenarios: Sequence[Mapping[str, Any] | None] | None = None,
     title: str = "",
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> list[EpisodeTrace]:
     """Plays episodes 0 … ``episodes`` − 1 of ``seed`` (or the pinned ``scenarios``) to their ends.
 
@@ -90,7 +91,7 @@ def play_episodes(
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     if scenarios is not None and len(scenarios) != episodes:
         raise ValueError(f"scenarios has {len(scenarios)} entries for {episodes} episodes")
-    sim = BatchSim(episodes, seed=seed, config=config)
+    sim = BatchSim(episodes, seed=seed, config=config, benchmark=benchmark)
     obs = sim.reset(seed=seed, scenarios=None if scenarios is None else list(scenarios))
     if isinstance(policy, EpisodicPolicy):
         policy.start(np.arange(episodes, dtype=np.int64), obs)
@@ -149,6 +150,7 @@ def record_episodes(
     view: View | None = None,
     contact_sheets: bool = False,
     title: str = "",
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> list[Path]:
     """Records episodes 0 … ``episodes`` − 1 of ``policy`` as videos in ``out_dir``; returns their paths.
 
@@ -159,7 +161,9 @@ def record_episodes(
     """
     fmt = check_format(fmt)
     BatchSim(1, seed=0, config=config, threads=1)  # an invalid config fails before anything is written
-    traces = play_episodes(policy, seed=seed, episodes=episodes, config=config, scenarios=scenarios, title=title)
+    traces = play_episodes(
+        policy, seed=seed, episodes=episodes, config=config, scenarios=scenarios, title=title, benchmark=benchmark
+    )
     out = Path(out_dir)
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
@@ -198,6 +202,7 @@ def record_episode(
     view: View | None = None,
     sheet: str | Path | None = None,
     title: str = "",
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> Episode:
     """Runs episode 0 of ``seed`` (or the pinned ``scenario``) and writes its frames to ``path`` (.gif or .mp4).
 
@@ -209,7 +214,9 @@ def record_episode(
     check_format(path.suffix[1:])
     BatchSim(1, seed=0, config=config, threads=1)  # an invalid config fails before anything is written
     pins = None if scenario is None else [scenario]
-    trace = play_episodes(policy, seed=seed, episodes=1, config=config, scenarios=pins, title=title)[0]
+    trace = play_episodes(
+        policy, seed=seed, episodes=1, config=config, scenarios=pins, title=title, benchmark=benchmark
+    )[0]
     path.parent.mkdir(parents=True, exist_ok=True)
     write_video(trace.frames(view), path)
     if sheet is not None:

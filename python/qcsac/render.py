@@ -22,11 +22,12 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
 from qcsac._io import write_json
 from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
+from qcsac.policy import scoring_benchmark
 from qcsac.recording import FORMATS, record_episode, record_episodes
-from qcsac.sim import BatchSim, Policy
+from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, Policy
 from qcsac.topdown import View
 
 PROG = "python -m qcsac.render"
@@ -74,6 +75,7 @@ def parse_args(argv: list[str] | None = None) -> Any:
     parser.add_argument("--no-hud", action="store_true", help="the road alone, no HUD panel")
     parser.add_argument("--scenario", type=json_object, help="pin the scenario, e.g. '{\"kick_impulse\": -1200}'")
     parser.add_argument("--config", type=json_object, help="simulator overrides as JSON")
+    add_benchmark(parser, unset="a trained policy's own, else v3")
     parser.add_argument("--json", type=Path, help="also write the episode summary here")
     args = parser.parse_args(argv)
     if args.episodes < 1:
@@ -103,7 +105,9 @@ def _main(argv: list[str] | None = None) -> int:
     fixed_x = -View.behind if args.camera == "fixed" else None
     view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
     policy = policy_from(args.policy, args.seed, args.config)
-    title = Path(args.policy).name if Path(args.policy).exists() else args.policy
+    trained = Path(args.policy).exists()
+    benchmark = scoring_benchmark(args.policy, args.benchmark) if trained else args.benchmark or DEFAULT_BENCHMARK
+    title = Path(args.policy).name if trained else args.policy
     count = 1 if args.out is not None else args.episodes
     if args.scenario is None:
         from qcsac.scoring import evaluation_scenarios
@@ -122,6 +126,7 @@ def _main(argv: list[str] | None = None) -> int:
             view=view,
             sheet=args.sheet,
             title=title,
+            benchmark=benchmark,
         )
         print(f"{args.policy}: {episode.outcome} after {episode.steps} steps, return {episode.episode_return:.1f}")
         print(f"  -> {episode.path}" + (f", {args.sheet}" if args.sheet else ""))
@@ -138,6 +143,7 @@ def _main(argv: list[str] | None = None) -> int:
             view=view,
             contact_sheets=args.sheets,
             title=title,
+            benchmark=benchmark,
         )
         for path in paths:
             print(path)

@@ -15,18 +15,18 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, run
+from qcsac._cli import Parser, add_benchmark, run
 from qcsac._io import write_json
 from qcsac.drivers import POLICY_NAMES, named_policy
 from qcsac.recording import record_episode
-from qcsac.sim import ENDINGS, BatchSim, FirstEpisodes, Outcome, Policy
+from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, FirstEpisodes, Outcome, Policy, rules
 
 PROG = "python -m qcsac.rollout"
 
 
 @dataclass
 class Table:
-    """How one driver's episodes ended."""
+    """How one driver's episodes ended (every ending of the benchmark version played)."""
 
     episodes: int
     steps: int
@@ -35,11 +35,17 @@ class Table:
     outcomes: dict[str, int] = field(default_factory=dict)
 
 
-def run_policy(policy: Policy, episodes: int, seed: int, config: dict[str, Any] | None = None) -> Table:
+def run_policy(
+    policy: Policy,
+    episodes: int,
+    seed: int,
+    config: dict[str, Any] | None = None,
+    benchmark: str = DEFAULT_BENCHMARK,
+) -> Table:
     """Plays ``episodes`` episodes of ``policy``, one per env, until each has ended once."""
-    sim = BatchSim(episodes, seed=seed, config=config)
+    sim = BatchSim(episodes, seed=seed, config=config, benchmark=benchmark)
     played = FirstEpisodes(sim, sim.reset(seed=seed), lambda obs, _: policy(obs)).play()
-    counts = {o.label: int((played.outcome == o).sum()) for o in ENDINGS}
+    counts = {o.label: int((played.outcome == o).sum()) for o in rules(benchmark).endings}
     return Table(
         episodes=episodes,
         steps=int(played.steps.sum()),
@@ -51,10 +57,11 @@ def run_policy(policy: Policy, episodes: int, seed: int, config: dict[str, Any] 
 
 def format_tables(tables: dict[str, Table]) -> str:
     """The tables as aligned text, one row per driver."""
-    columns = ["episodes", *(o.label for o in ENDINGS), "success_rate", "mean_return", "mean_steps"]
+    endings = list(next(iter(tables.values())).outcomes) if tables else []
+    columns = ["episodes", *endings, "success_rate", "mean_return", "mean_steps"]
     rows = [["driver", *columns]]
     for name, t in tables.items():
-        counts = [str(t.outcomes[o.label]) for o in ENDINGS]
+        counts = [str(t.outcomes[o]) for o in endings]
         rows.append(
             [
                 name,
@@ -75,16 +82,22 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the scenarios and the random driver")
     parser.add_argument("--json", type=Path, help="write {driver: table} here")
     parser.add_argument("--gif-dir", type=Path, help="record one episode of each driver here as GIF")
+    add_benchmark(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    tables = {name: run_policy(named_policy(name, args.seed), args.episodes, args.seed) for name in POLICY_NAMES}
+    tables = {
+        name: run_policy(named_policy(name, args.seed), args.episodes, args.seed, benchmark=args.benchmark)
+        for name in POLICY_NAMES
+    }
     print(format_tables(tables))
     if args.json:
         write_json(args.json, {n: asdict(t) for n, t in tables.items()})
     if args.gif_dir:
         for name in POLICY_NAMES:
-            episode = record_episode(named_policy(name, args.seed), args.gif_dir / f"{name}.gif", seed=args.seed)
+            episode = record_episode(
+                named_policy(name, args.seed), args.gif_dir / f"{name}.gif", seed=args.seed, benchmark=args.benchmark
+            )
             print(f"{name}: one episode ({episode.outcome}, {episode.steps} steps) -> {episode.path}")
     return 0
 

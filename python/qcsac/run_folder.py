@@ -52,10 +52,13 @@ TRAINED_FILES = (CONFIG, METRICS_FILE, EVALS, CHECKPOINT, PREVIOUS_CHECKPOINT, P
 """What training writes into a folder (and ``train --force`` removes)."""
 
 
-def score_file_name(eval_seed: int, episodes: int) -> str:
+def score_file_name(eval_seed: int, episodes: int, rescore: str | None = None) -> str:
     """The file in a run folder holding qcsac.study --evaluate's test evaluation
     (qcsac.evaluate's JSON plus ``run_episodes``, the episodes trained when scored, and
-    ``policy_sha256``, the weights scored)."""
+    ``policy_sha256``, the weights scored), on the run's own benchmark version; with
+    ``rescore`` (``"v3"``), its re-score on that other version (``--rescore``)."""
+    if rescore is not None:
+        return f"{rescore}-rescore-s{eval_seed}-n{episodes}.json"
     return f"test-eval-s{eval_seed}-n{episodes}.json"
 
 

@@ -27,15 +27,15 @@ from qcsac._io import file_digest
 from qcsac._version import __version__
 from qcsac.run_folder import policy_path
 from qcsac.sim import (
-    BENCHMARK_VERSION,
-    ENDING_LABELS,
-    FAILURES,
+    DEFAULT_BENCHMARK,
     BatchSim,
     FirstEpisodes,
     Outcome,
     Policy,
+    check_benchmark,
     config_digest,
     full_config,
+    rules,
 )
 
 EVAL_SEED_BASE = 1 << 62
@@ -55,11 +55,17 @@ def held_out_sim_seed(seed: int) -> int:
 
 
 def evaluation_batch(
-    episodes: int, sim_seed: int, config: dict[str, Any] | None = None, threads: int | None = None
+    episodes: int,
+    sim_seed: int,
+    config: dict[str, Any] | None = None,
+    threads: int | None = None,
+    *,
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> tuple[BatchSim, NDArray[np.float32]]:
-    """A batch whose env k is about to play test episode k of ``sim_seed``, and its observations
-    (``threads``: the simulator's, None for all cores; results do not depend on it)."""
-    sim = BatchSim(episodes, seed=sim_seed, config=config, threads=threads)
+    """A batch of version ``benchmark`` whose env k is about to play test episode k of ``sim_seed``,
+    and its observations (``threads``: the simulator's, None for all cores; results do not
+    depend on it). The scenarios are the same under every version."""
+    sim = BatchSim(episodes, seed=sim_seed, config=config, threads=threads, benchmark=benchmark)
     return sim, sim.reset(seed=sim_seed)
 
 
@@ -71,18 +77,25 @@ def evaluation_scenarios(
 
 
 def play_episodes(
-    policy: Policy, episodes: int, sim_seed: int, config: dict[str, Any] | None = None, threads: int | None = None
+    policy: Policy,
+    episodes: int,
+    sim_seed: int,
+    config: dict[str, Any] | None = None,
+    threads: int | None = None,
+    *,
+    benchmark: str,
 ) -> tuple[list[Outcome], NDArray[np.float64]]:
     """The outcome and the undiscounted return of the first episode of envs 0 … episodes − 1
-    of ``sim_seed``."""
-    played = FirstEpisodes(*evaluation_batch(episodes, sim_seed, config, threads), lambda obs, _: policy(obs)).play()
+    of ``sim_seed``, under version ``benchmark``'s rules."""
+    batch = evaluation_batch(episodes, sim_seed, config, threads, benchmark=benchmark)
+    played = FirstEpisodes(*batch, lambda obs, _: policy(obs)).play()
     return [Outcome(int(o)) for o in played.outcome], played.returns
 
 
-def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = None) -> dict[str, Any]:
+def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = None, *, benchmark: str) -> dict[str, Any]:
     """The evaluation summary (docs/benchmark.md, interfaces): episodes, success, fail, success_rate,
-    outcomes, and mean_return where the returns are given."""
-    counts = dict.fromkeys(ENDING_LABELS, 0)
+    outcomes (every ending of version ``benchmark``), and mean_return where the returns are given."""
+    counts = dict.fromkeys(rules(benchmark).ending_labels, 0)
     for o in outcomes:
         counts[o.label] += 1
     success = counts[Outcome.SUCCESS.label]
@@ -98,7 +111,7 @@ def summarize(outcomes: list[Outcome], returns: NDArray[np.float64] | None = Non
     return summary
 
 
-def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_]) -> dict[str, Any]:
+def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_], *, benchmark: str) -> dict[str, Any]:
     """The oracle's view of an evaluation: success among the avoidable scenarios, and each
     failure outcome split into avoidable (the policy's fault) and not found (perhaps no one's).
 
@@ -113,7 +126,7 @@ def split_by_avoidability(outcomes: list[Outcome], avoidable: NDArray[np.bool_])
             "avoidable": int(sum(x is o and a for x, a in zip(outcomes, avoidable))),
             "not_found": int(sum(x is o and not a for x, a in zip(outcomes, avoidable))),
         }
-        for o in FAILURES
+        for o in rules(benchmark).failures
     }
     return {
         "avoidable": n_avoidable,
@@ -133,49 +146,54 @@ def score(
     config: dict[str, Any] | None = None,
     threads: int | None = None,
     labels: tuple[Any, Path] | None = None,
+    *,
+    benchmark: str,
 ) -> tuple[dict[str, Any], list[Outcome]]:
     """The score of ``policy`` (loaded from ``checkpoint``: ``qcsac.load_policy``) on the
-    test scenarios of evaluation seed ``seed``, as ``qcsac.evaluate`` writes it: what the
+    test scenarios of evaluation seed ``seed`` under version ``benchmark``, as
+    ``qcsac.evaluate`` writes it: what the
     score is of (benchmark, scenarios, simulator and policy digests), Table I's counts,
     per-episode outcomes and returns, and the oracle's split where ``labels`` (the oracle's
     labels of these scenarios and their file, ``qcsac.oracle.labels.labels_for``) are
     given. Returns the summary and the outcomes."""
-    summary = provenance(checkpoint, episodes, seed, config)
-    outcomes, returns = play_episodes(policy, episodes, test_sim_seed(seed), config, threads)
-    summary |= summarize(outcomes, returns)
+    summary = provenance(checkpoint, episodes, seed, config, benchmark=benchmark)
+    outcomes, returns = play_episodes(policy, episodes, test_sim_seed(seed), config, threads, benchmark=benchmark)
+    summary |= summarize(outcomes, returns, benchmark=benchmark)
     # Per-episode outcomes and returns, so runs on the same scenarios can be compared pair by pair.
     summary["episode_outcomes"] = [x.label for x in outcomes]
     summary["episode_returns"] = [round(float(r), 4) for r in returns]
     if labels is not None:
-        summary["oracle"] = oracle_split(outcomes, labels)
+        summary["oracle"] = oracle_split(outcomes, labels, benchmark=benchmark)
     return summary, outcomes
 
 
-def oracle_split(outcomes: list[Outcome], labels: tuple[Any, Path]) -> dict[str, Any]:
+def oracle_split(outcomes: list[Outcome], labels: tuple[Any, Path], *, benchmark: str) -> dict[str, Any]:
     """A score's ``oracle`` section: :func:`split_by_avoidability` under ``labels`` (the
     oracle's labels and their file), with the file, the search's budget and any policy-label
     files merged in (``qcsac.oracle.policy_labels``)."""
     found, labels_path = labels
-    split = split_by_avoidability(outcomes, found.avoidable)
+    split = split_by_avoidability(outcomes, found.avoidable, benchmark=benchmark)
     split |= {"labels": str(labels_path), "labels_budget": found.budget}
     if found.merged:
         split["policy_labels"] = found.merged
     return split
 
 
-def provenance(checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None) -> dict[str, Any]:
+def provenance(
+    checkpoint: Path, episodes: int, seed: int, config: dict[str, Any] | None, *, benchmark: str
+) -> dict[str, Any]:
     """What makes a score comparable with another: the benchmark version, the scenarios
     (evaluation seed, count, and the settings that draw them), the simulator's digest,
     and the policy's file and digest."""
     full = full_config(config)
     return {
-        "benchmark": BENCHMARK_VERSION,
+        "benchmark": check_benchmark(benchmark),
         "qcsac_version": __version__,
         "eval_seed": seed,
         "sim_seed": test_sim_seed(seed),
         "episodes": episodes,
         "actions": "deterministic",
-        "config_digest": config_digest(full),
+        "config_digest": config_digest(full, benchmark=benchmark),
         "config_overrides": config or {},
         "scenario_settings": {"road": full["road"], "scenario": full["scenario"]},
         "policy": str(checkpoint),

@@ -1,5 +1,6 @@
 """The Rust-backed simulator (docs/benchmark.md, interfaces): ``BatchSim``, its outcome codes and
-defaults, and :class:`FirstEpisodes`, the one loop that plays each env's first episode.
+defaults, the benchmark's versions (:func:`rules`), and :class:`FirstEpisodes`, the one loop
+that plays each env's first episode.
 
 Everything numeric about the benchmark lives in the Rust crate ``vehicle_sim``; this
 module only names it for Python. ``default_config()`` is read from Rust, so no
@@ -21,9 +22,11 @@ from numpy.typing import NDArray
 
 from qcsac._sim import (
     ACTION_SIZE,
-    BENCHMARK_VERSION,
+    DEFAULT_BENCHMARK,
     OBSERVATION_FIELDS,
     BatchSnapshot,
+    benchmark_outcomes,
+    benchmarks,
     outcome_names,
 )
 from qcsac._sim import REWARD_TERMS as _REWARD_TERMS
@@ -31,14 +34,14 @@ from qcsac._sim import BatchSim as _RustBatchSim
 
 __all__ = [
     "ACTION_SIZE",
-    "BENCHMARK_VERSION",
+    "BENCHMARKS",
+    "DEFAULT_BENCHMARK",
     "ENDINGS",
     "ENDING_LABELS",
-    "FAILURES",
-    "FAILURE_LABELS",
     "OBSERVATION_SIZE",
     "OUTCOME_LABELS",
     "REWARD_TERMS",
+    "UNNAMED_BENCHMARK",
     "Act",
     "BatchSim",
     "BatchSnapshot",
@@ -47,10 +50,13 @@ __all__ = [
     "Obs",
     "Outcome",
     "Policy",
+    "Rules",
+    "check_benchmark",
     "config_digest",
     "default_config",
     "episode_steps",
     "full_config",
+    "rules",
 ]
 
 
@@ -65,10 +71,18 @@ class _CheckedBatchSim(type):
     """``BatchSim(...)`` checks its counts in Python, then makes the Rust ``BatchSim``
     (a pyo3 class cannot be subclassed); ``isinstance`` and its static methods are the Rust class's."""
 
-    def __call__(cls, num_envs: int, seed: int | None = None, config: Any = None, *, threads: int | None = None) -> Any:
+    def __call__(
+        cls,
+        num_envs: int,
+        seed: int | None = None,
+        config: Any = None,
+        *,
+        threads: int | None = None,
+        benchmark: str | None = None,
+    ) -> Any:
         check_count("num_envs", num_envs)
         check_count("threads", threads)
-        return _RustBatchSim(num_envs, seed, config, threads=threads)
+        return _RustBatchSim(num_envs, seed, config, threads=threads, benchmark=benchmark)
 
     def __instancecheck__(cls, instance: object) -> bool:
         return isinstance(instance, _RustBatchSim)
@@ -116,7 +130,8 @@ per ray (``sensor.num_rays`` is a setting: a batch's own size is ``BatchSim.obse
 
 
 class Outcome(enum.IntEnum):
-    """How an episode stands after a step; the codes are the simulator's ``info["outcome"]``."""
+    """How an episode stands after a step; the codes are the simulator's ``info["outcome"]``.
+    ``NO_GRIP`` exists in benchmark v3 only (:func:`rules`)."""
 
     RUNNING = 0
     SUCCESS = 1
@@ -125,6 +140,7 @@ class Outcome(enum.IntEnum):
     SPIN = 4
     TIMEOUT = 5
     STALLED = 6
+    NO_GRIP = 7
 
     @property
     def label(self) -> str:
@@ -144,14 +160,57 @@ def rate_command(wanted: Any, angle: Any, max_rate: float, gain: float, limit: f
 OUTCOME_LABELS: tuple[str, ...] = tuple(o.label for o in sorted(Outcome))
 """``OUTCOME_LABELS[code]``: the label of each outcome code of ``info["outcome"]``."""
 ENDINGS: tuple[Outcome, ...] = tuple(o for o in sorted(Outcome) if o is not Outcome.RUNNING)
-"""The outcomes that end an episode, in code order: what a score counts (``timeout``
-truncates the episode, the others terminate it)."""
-FAILURES: tuple[Outcome, ...] = tuple(o for o in ENDINGS if o is not Outcome.SUCCESS)
-"""The endings other than success, in code order: Table I's failure columns."""
+"""The outcomes that end an episode of any version, in code order (``timeout`` truncates
+the episode, the others terminate it); one version's are ``rules(benchmark).endings``."""
 ENDING_LABELS: tuple[str, ...] = tuple(o.label for o in ENDINGS)
 """The labels of :data:`ENDINGS`."""
-FAILURE_LABELS: tuple[str, ...] = tuple(o.label for o in FAILURES)
-"""The labels of :data:`FAILURES`."""
+
+BENCHMARKS: tuple[str, ...] = tuple(benchmarks())
+"""The benchmark versions this build runs, oldest first: ``("v2", "v3")``. A version is a
+rule set, not a setting (docs/benchmark.md, versions): v2 is the paper's rule and the
+benchmark of Table I and Fig. 7; v3 adds the grip window and is the one for new work
+(:data:`DEFAULT_BENCHMARK`)."""
+UNNAMED_BENCHMARK = "v2"
+"""The version of whatever names none: runs, scores, label files and demonstrations written
+before v3 existed were all made under v2's rules."""
+
+
+def check_benchmark(benchmark: object) -> str:
+    """``benchmark`` if it names a version this build runs; a ValueError naming it otherwise."""
+    if benchmark not in BENCHMARKS:
+        raise ValueError(f"benchmark must be one of {', '.join(BENCHMARKS)}, got {benchmark!r}")
+    return str(benchmark)
+
+
+@dataclass(frozen=True)
+class Rules:
+    """What episodes of one benchmark version can end in (read from Rust): what a score
+    counts and Table I's failure columns, so that a v2 score has no ``no_grip`` entry."""
+
+    benchmark: str
+    endings: tuple[Outcome, ...]
+    """The outcomes that end an episode of this version, in code order."""
+
+    @property
+    def failures(self) -> tuple[Outcome, ...]:
+        """The endings other than success, in code order: Table I's failure columns."""
+        return tuple(o for o in self.endings if o is not Outcome.SUCCESS)
+
+    @property
+    def ending_labels(self) -> tuple[str, ...]:
+        """The labels of :attr:`endings`."""
+        return tuple(o.label for o in self.endings)
+
+    @property
+    def failure_labels(self) -> tuple[str, ...]:
+        """The labels of :attr:`failures`."""
+        return tuple(o.label for o in self.failures)
+
+
+def rules(benchmark: str) -> Rules:
+    """The :class:`Rules` of version ``benchmark`` (``"v2"``, ``"v3"``)."""
+    names = benchmark_outcomes(check_benchmark(benchmark))
+    return Rules(benchmark, tuple(Outcome[n.upper()] for n in names if n != Outcome.RUNNING.label))
 
 
 Act = Callable[[NDArray[np.float32], int], Any]
@@ -240,7 +299,8 @@ def default_config() -> dict[str, Any]:
 
 
 def full_config(overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The full settings that ``overrides`` of :func:`default_config` make (validated by Rust)."""
+    """The full settings that ``overrides`` of :func:`default_config` make (validated by Rust;
+    the same for every version: the version is not a setting)."""
     return BatchSim(1, seed=0, config=overrides, threads=1).config()
 
 
@@ -254,15 +314,15 @@ def episode_steps(config: Mapping[str, Any] | None = None) -> int:
     return math.ceil((timeout - 1e-9) / control_dt)
 
 
-def config_digest(config: Mapping[str, Any] | None = None) -> str:
+def config_digest(config: Mapping[str, Any] | None = None, *, benchmark: str) -> str:
     """The one digest of what a simulator does: sha256 (hex) of the benchmark version and
     the full config (``config`` holds overrides, or is already full; None is the default).
 
     The version is in it because rules are not settings: the same config scores
-    differently on v1 and v2. Run provenance, oracle labels, their cache and the
+    differently on v2 and v3. Run provenance, oracle labels, their cache and the
     built-in demonstrations all name a simulator by this digest.
     """
-    body = {"benchmark": BENCHMARK_VERSION, "config": full_config(config)}
+    body = {"benchmark": check_benchmark(benchmark), "config": full_config(config)}
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
@@ -270,6 +330,10 @@ def _check_against_rust() -> None:
     """Fails the import if ``Outcome`` or ``Obs`` ever disagree with the simulator's."""
     names = outcome_names()
     ours = [o.label for o in sorted(Outcome)]
+    if DEFAULT_BENCHMARK not in BENCHMARKS or UNNAMED_BENCHMARK not in BENCHMARKS:
+        raise ImportError(
+            f"the simulator runs benchmarks {BENCHMARKS}, not {DEFAULT_BENCHMARK} and {UNNAMED_BENCHMARK}"
+        )
     if names != ours:
         raise ImportError(f"qcsac.sim.Outcome {ours} does not match the simulator's outcomes {names}")
     fields = [o.name.lower() for o in sorted(Obs)]

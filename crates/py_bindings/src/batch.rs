@@ -11,7 +11,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use vehicle_sim::observation::side_slip;
-use vehicle_sim::{BatchSim, BatchSnapshot, Env, Outcome, SimConfig, StepOutputs, ACTION_SIZE};
+use vehicle_sim::{BatchSim, BatchSnapshot, Benchmark, Env, Outcome, SimConfig, StepOutputs, ACTION_SIZE};
 
 /// A scalar entry of `vehicle_state`: its name and how to read it from an env.
 type VehicleField = (&'static str, fn(&Env) -> f64);
@@ -65,6 +65,19 @@ pub fn outcome_names() -> Vec<&'static str> {
     Outcome::ALL.iter().map(|o| o.name()).collect()
 }
 
+/// The names of the outcomes an episode of `benchmark` can have, in code order.
+#[pyfunction]
+pub fn benchmark_outcomes(benchmark: &str) -> PyResult<Vec<&'static str>> {
+    let rules = Benchmark::parse(benchmark).map_err(value_error)?;
+    Ok(rules.outcomes().iter().map(|o| o.name()).collect())
+}
+
+/// The benchmark versions this build runs, oldest first.
+#[pyfunction]
+pub fn benchmarks() -> Vec<&'static str> {
+    Benchmark::ALL.iter().map(|b| b.name()).collect()
+}
+
 impl PyBatchSim {
     /// Readies the batch for work in this process; an error once it has panicked.
     fn ready(&mut self) -> PyResult<()> {
@@ -103,15 +116,17 @@ impl PyBatchSim {
 #[pymethods]
 impl PyBatchSim {
     #[new]
-    #[pyo3(signature = (num_envs, seed=None, config=None, *, threads=None))]
+    #[pyo3(signature = (num_envs, seed=None, config=None, *, threads=None, benchmark=None))]
     fn new(
         py: Python<'_>,
         num_envs: usize,
         seed: Option<&Bound<'_, PyAny>>,
         config: Option<&Bound<'_, PyAny>>,
         threads: Option<usize>,
+        benchmark: Option<&str>,
     ) -> PyResult<Self> {
-        let config = SimConfig::from_overrides(&config_overrides(config)?).map_err(value_error)?;
+        let rules = benchmark.map_or(Ok(Benchmark::default()), Benchmark::parse).map_err(value_error)?;
+        let config = SimConfig::from_overrides(rules, &config_overrides(config)?).map_err(value_error)?;
         let seed = match seed.filter(|s| !s.is_none()) {
             Some(s) => conversions::seed(s)?,
             None => entropy_seed(py)?,
@@ -135,6 +150,12 @@ impl PyBatchSim {
     /// This batch's full settings (the defaults with its overrides merged in).
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.sim.config().to_json())
+    }
+
+    /// The benchmark version whose rules this batch plays by (`"v3"`).
+    #[getter]
+    fn benchmark(&self) -> &'static str {
+        self.sim.config().benchmark.name()
     }
 
     /// Number of envs.

@@ -18,13 +18,14 @@ mod scene;
 #[pyo3::pymodule]
 mod _sim {
     #[pymodule_export]
-    use super::batch::{outcome_names, PyBatchSim, PySnapshot};
+    use super::batch::{benchmark_outcomes, benchmarks, outcome_names, PyBatchSim, PySnapshot};
 
     #[pymodule_export]
     const ACTION_SIZE: usize = vehicle_sim::ACTION_SIZE;
 
+    /// The version a simulator runs when none is named: the one for new work.
     #[pymodule_export]
-    const BENCHMARK_VERSION: &str = vehicle_sim::BENCHMARK_VERSION;
+    const DEFAULT_BENCHMARK: &str = vehicle_sim::Benchmark::DEFAULT.name();
 
     /// The vehicle-state entries of the observation, by index; the rays follow them.
     #[pymodule_export]

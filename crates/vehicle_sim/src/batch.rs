@@ -5,6 +5,7 @@
 //! Envs share nothing mutable and each owns its RNG stream, so results are
 //! bit-identical for any thread count, and env i behaves the same in any batch size.
 
+use crate::benchmark::Benchmark;
 use crate::config::{SimConfig, ACTION_SIZE};
 use crate::env::{Env, EnvState};
 use crate::error::{invalid, Result, SimError};
@@ -317,9 +318,16 @@ impl Row<'_> {
 #[derive(Serialize, Deserialize)]
 struct SavedBatch {
     format: u32,
+    /// Absent from states saved before v3, all of them v2's.
+    #[serde(default = "saved_before_v3")]
+    benchmark: Benchmark,
     config: serde_json::Value,
     envs: Vec<EnvState>,
     pins: Vec<Option<ScenarioPin>>,
+}
+
+fn saved_before_v3() -> Benchmark {
+    Benchmark::V2
 }
 
 /// Version of the saved-state format.
@@ -332,6 +340,7 @@ impl BatchSim {
     pub fn save_state(&self) -> String {
         let saved = SavedBatch {
             format: SAVED_FORMAT,
+            benchmark: self.config.benchmark,
             config: self.config.to_json(),
             envs: self.envs.iter().map(Env::saved_state).collect(),
             pins: self.pins.clone(),
@@ -348,6 +357,13 @@ impl BatchSim {
             return Err(SimError::SnapshotMismatch(format!(
                 "format {} (this build reads {SAVED_FORMAT})",
                 saved.format
+            )));
+        }
+        if saved.benchmark != self.config.benchmark {
+            return Err(SimError::SnapshotMismatch(format!(
+                "it was saved under benchmark {}, this batch runs {}",
+                saved.benchmark.name(),
+                self.config.benchmark.name()
             )));
         }
         if saved.config != self.config.to_json() {

@@ -4,6 +4,7 @@
 //! [`SimConfig::to_json`]'s output, merged key by key into the defaults; an unknown
 //! key or a value of the wrong kind is an error naming its dotted path.
 
+use crate::benchmark::Benchmark;
 use crate::error::{invalid, non_negative, positive, within, Result, SimError};
 use crate::outcome::TerminationParams;
 use crate::reward::RewardParams;
@@ -18,12 +19,6 @@ use serde_json::Value;
 pub const VEHICLE_STATE_SIZE: usize = 8;
 /// Action entries: pedal, steering-wheel rate.
 pub const ACTION_SIZE: usize = 2;
-
-/// The benchmark's version: it changes whenever a rule changes so that results stop
-/// being comparable (`docs/benchmark.md`, history). v2: a car standing past every
-/// obstacle in grip succeeds. Every digest of a config carries it, since a rule is
-/// not a setting.
-pub const BENCHMARK_VERSION: &str = "v2";
 
 /// Time steps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -42,10 +37,14 @@ impl Default for TimingParams {
     }
 }
 
-/// The whole benchmark configuration.
+/// The whole benchmark configuration: the rules' version and the settings.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
+    /// The rules (v3 by default). Not a setting: it is not in [`SimConfig::to_json`]
+    /// and no override reaches it; whoever makes a simulator names it.
+    #[serde(skip)]
+    pub benchmark: Benchmark,
     /// The car.
     pub vehicle: VehicleParams,
     /// The road.
@@ -73,19 +72,30 @@ impl SimConfig {
         VEHICLE_STATE_SIZE + self.sensor.num_rays
     }
 
-    /// The configuration as a JSON object (the override schema).
+    /// The default settings under `benchmark`'s rules.
+    pub fn of(benchmark: Benchmark) -> Self {
+        Self { benchmark, ..Self::default() }
+    }
+
+    /// The settings as a JSON object (the override schema; the version is not in it).
     pub fn to_json(&self) -> Value {
         serde_json::to_value(self).expect("plain data serialises")
     }
 
-    /// The defaults with `overrides` merged in, validated.
-    pub fn from_overrides(overrides: &Value) -> Result<Self> {
+    /// The default settings with `overrides` merged in, validated, under `benchmark`'s rules.
+    pub fn from_overrides(benchmark: Benchmark, overrides: &Value) -> Result<Self> {
+        if overrides.get("benchmark").is_some() {
+            return Err(invalid(
+                "benchmark",
+                "is the rules' version, not a setting: choose it where the simulator is made",
+            ));
+        }
         let mut merged = Self::default().to_json();
         merge(&mut merged, overrides, "")?;
         let config: Self = serde_json::from_value(merged)
             .map_err(|e| SimError::InvalidConfig { field: "config".into(), reason: e.to_string() })?;
         config.validate()?;
-        Ok(config)
+        Ok(Self { benchmark, ..config })
     }
 
     /// Checks every setting; the error names the first bad one.

@@ -42,6 +42,9 @@ pub(crate) struct EnvState {
     kick: KickPulse,
     grip_steps: u32,
     slow_steps: u32,
+    /// Absent from states saved before v3 (all of them v2 states, which never read it).
+    #[serde(default)]
+    pass_step: Option<u32>,
     obs: Vec<f32>,
 }
 
@@ -72,6 +75,8 @@ pub struct Env {
     grip_steps: u32,
     /// Consecutive steps below the stall speed.
     slow_steps: u32,
+    /// The step in which the rear first passed every obstacle (the grip window's start).
+    pass_step: Option<u32>,
     obs: Vec<f32>,
 }
 
@@ -102,6 +107,7 @@ impl Env {
             kick: KickPulse::default(),
             grip_steps: 0,
             slow_steps: 0,
+            pass_step: None,
         };
         env.start_episode();
         env
@@ -136,6 +142,7 @@ impl Env {
         self.kick = KickPulse::default();
         self.grip_steps = 0;
         self.slow_steps = 0;
+        self.pass_step = None;
         self.observe((0.0, 0.0));
     }
 
@@ -180,15 +187,23 @@ impl Env {
         let pose = self.footprint_pose();
         let half = (0.5 * v.chassis.length, 0.5 * v.chassis.width);
         let rear_x = footprint_corners(&pose, half).iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
-        let outcome = c.termination.outcome(&EndChecks {
-            collided: self.world.hits_obstacle(&pose, half),
-            off_road: self.world.off_road(&pose, half),
-            side_slip: beta,
-            grip_steps: self.grip_steps,
-            passed_obstacles: rear_x > self.world.last_obstacle_end(),
-            slow_time: f64::from(self.slow_steps) * c.timing.control_dt,
-            time: self.time(),
-        });
+        let passed_obstacles = rear_x > self.world.last_obstacle_end();
+        if passed_obstacles && self.pass_step.is_none() {
+            self.pass_step = Some(self.steps);
+        }
+        let outcome = c.termination.outcome(
+            c.benchmark,
+            &EndChecks {
+                collided: self.world.hits_obstacle(&pose, half),
+                off_road: self.world.off_road(&pose, half),
+                side_slip: beta,
+                grip_steps: self.grip_steps,
+                passed_obstacles,
+                slow_time: f64::from(self.slow_steps) * c.timing.control_dt,
+                steps_since_pass: self.pass_step.map(|at| self.steps - at),
+                time: self.time(),
+            },
+        );
         let min_ray = self.obs[index::RAYS..].iter().fold(f32::INFINITY, |m, &d| m.min(d));
         let terms = RewardTerms::new(
             &c.reward,
@@ -278,6 +293,11 @@ impl Env {
         self.steps
     }
 
+    /// The benchmark version whose rules this env plays by.
+    pub fn benchmark(&self) -> crate::benchmark::Benchmark {
+        self.config.benchmark
+    }
+
     /// True once the rear axle has crossed the kick plate.
     pub fn kicked(&self) -> bool {
         self.kick.triggered
@@ -298,6 +318,7 @@ impl Env {
             kick: self.kick,
             grip_steps: self.grip_steps,
             slow_steps: self.slow_steps,
+            pass_step: self.pass_step,
             obs: self.obs.clone(),
         }
     }
@@ -324,6 +345,7 @@ impl Env {
         self.kick = saved.kick;
         self.grip_steps = saved.grip_steps;
         self.slow_steps = saved.slow_steps;
+        self.pass_step = saved.pass_step;
         self.obs = saved.obs;
         Ok(())
     }

@@ -17,7 +17,8 @@
 //! - [`Env`] runs one episode; [`BatchSim`] steps many in parallel with rayon,
 //!   bit-identically for any thread count.
 //!
-//! Everything is configured by one [`SimConfig`] whose `Default` is the benchmark.
+//! Everything is configured by one [`SimConfig`]: its settings, whose `Default` is the
+//! benchmark's, and its rules' version ([`Benchmark`]), which no override changes.
 //!
 //! ## Calibration
 //!
@@ -28,6 +29,7 @@
 
 pub mod aero;
 pub mod batch;
+pub mod benchmark;
 pub mod chassis;
 pub mod config;
 pub mod controller;
@@ -51,7 +53,8 @@ mod workers;
 pub mod world;
 
 pub use batch::{BatchSim, BatchSnapshot, StepBuffers, StepOutputs};
-pub use config::{SimConfig, ACTION_SIZE, BENCHMARK_VERSION};
+pub use benchmark::Benchmark;
+pub use config::{SimConfig, ACTION_SIZE};
 pub use env::{Env, Step};
 pub use error::{Result, SimError};
 pub use outcome::Outcome;

@@ -1,8 +1,10 @@
-//! How an episode ends: collision, off-road, spin, stalled, success, or the timeout
-//! (the paper's section IV-E, with benchmark v2's rules: a success passes every
+//! How an episode ends: collision, off-road, spin, stalled, success, no grip, or the
+//! timeout (the paper's section IV-E, with benchmark v2's rules: a success passes every
 //! obstacle and holds grip for 100 steps, standing or not; a car that stops before the
-//! obstacles has stalled; see `docs/benchmark.md`).
+//! obstacles has stalled; v3 adds the grip window, [`crate::benchmark`]; see
+//! `docs/benchmark.md`).
 
+use crate::benchmark::Benchmark;
 use crate::error::{positive, within, Result};
 use serde::{Deserialize, Serialize};
 
@@ -26,11 +28,14 @@ pub enum Outcome {
     /// The car stood (below the stall speed for the stall time) before passing every
     /// obstacle: it blocks the road, a failure like the others.
     Stalled = 6,
+    /// Benchmark v3 only: past every obstacle, the grip streak was not complete within
+    /// the grip window of passing the last one; a failure.
+    NoGrip = 7,
 }
 
 impl Outcome {
     /// All outcomes in code order.
-    pub const ALL: [Outcome; 7] = [
+    pub const ALL: [Outcome; 8] = [
         Outcome::Running,
         Outcome::Success,
         Outcome::Collision,
@@ -38,6 +43,7 @@ impl Outcome {
         Outcome::Spin,
         Outcome::Timeout,
         Outcome::Stalled,
+        Outcome::NoGrip,
     ];
 
     /// Lower-case name (`"collision"`).
@@ -50,6 +56,7 @@ impl Outcome {
             Outcome::Spin => "spin",
             Outcome::Timeout => "timeout",
             Outcome::Stalled => "stalled",
+            Outcome::NoGrip => "no_grip",
         }
     }
 
@@ -57,7 +64,7 @@ impl Outcome {
     pub fn terminal_sign(self) -> f64 {
         match self {
             Outcome::Success => 1.0,
-            Outcome::Collision | Outcome::Offroad | Outcome::Spin | Outcome::Stalled => -1.0,
+            Outcome::Collision | Outcome::Offroad | Outcome::Spin | Outcome::Stalled | Outcome::NoGrip => -1.0,
             Outcome::Running | Outcome::Timeout => 0.0,
         }
     }
@@ -128,14 +135,17 @@ pub struct EndChecks {
     /// every obstacle is passed (stalled). Past them a standing car is in grip (β reads
     /// 0 below 1 m/s) and succeeds once the streak is long enough (benchmark v2).
     pub slow_time: f64,
+    /// Steps since the step in which the rear first passed every obstacle (0 in that
+    /// step), `None` before: the grip window's clock.
+    pub steps_since_pass: Option<u32>,
     /// Episode time [s].
     pub time: f64,
 }
 
 impl TerminationParams {
-    /// The outcome, failures first: collision, off-road, spin, stalled, then success,
-    /// timeout.
-    pub fn outcome(&self, c: &EndChecks) -> Outcome {
+    /// The outcome under `rules`, failures first: collision, off-road, spin, stalled,
+    /// then success, no grip (v3: the window is over), timeout.
+    pub fn outcome(&self, rules: Benchmark, c: &EndChecks) -> Outcome {
         if c.collided {
             Outcome::Collision
         } else if c.off_road {
@@ -146,6 +156,8 @@ impl TerminationParams {
             Outcome::Stalled
         } else if c.grip_steps >= self.grip_steps && c.passed_obstacles {
             Outcome::Success
+        } else if rules.grip_window().zip(c.steps_since_pass).is_some_and(|(window, since)| since >= window) {
+            Outcome::NoGrip
         } else if c.time >= self.timeout - 1e-9 {
             Outcome::Timeout
         } else {

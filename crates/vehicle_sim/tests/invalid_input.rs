@@ -2,10 +2,10 @@
 //! wrong; nothing panics on user input and a rejected step changes nothing.
 
 use serde_json::json;
-use vehicle_sim::{BatchSim, Env, ObstaclePlacement, ScenarioPin, SimConfig, SimError, StepBuffers};
+use vehicle_sim::{BatchSim, Benchmark, Env, ObstaclePlacement, ScenarioPin, SimConfig, SimError, StepBuffers};
 
 fn field_of(overrides: serde_json::Value) -> String {
-    match SimConfig::from_overrides(&overrides) {
+    match SimConfig::from_overrides(Benchmark::DEFAULT, &overrides) {
         Err(SimError::InvalidConfig { field, .. }) | Err(SimError::UnknownSetting { field }) => field,
         other => panic!("{overrides} was accepted: {other:?}"),
     }
@@ -29,19 +29,29 @@ fn invalid_settings_name_their_field() {
     assert_eq!(field_of(json!({"road": {"lanes": "three"}})), "road.lanes");
     assert_eq!(field_of(json!({"road": {"lanes": 2.5}})), "road.lanes");
     assert_eq!(field_of(json!({"road": 3})), "road");
-    let message = SimConfig::from_overrides(&json!({"road": {"lanes": 1}})).unwrap_err().to_string();
+    let message =
+        SimConfig::from_overrides(Benchmark::DEFAULT, &json!({"road": {"lanes": 1}})).unwrap_err().to_string();
     assert!(message.contains("road.lanes") && message.contains("at least 2"), "{message}");
+    // The version is a rule set, not a setting: no override reaches it.
+    assert_eq!(field_of(json!({"benchmark": "v2"})), "benchmark");
+    let message = Benchmark::parse("v9").unwrap_err().to_string();
+    assert!(message.contains("v2, v3"), "{message}");
 }
 
 #[test]
 fn valid_overrides_merge_into_the_defaults() {
-    let c = SimConfig::from_overrides(&json!({"road": {"friction": 1.0}, "scenario": {"ego_lane": 0}})).unwrap();
+    let c =
+        SimConfig::from_overrides(Benchmark::DEFAULT, &json!({"road": {"friction": 1.0}, "scenario": {"ego_lane": 0}}))
+            .unwrap();
     assert_eq!(c.road.friction, 1.0);
     assert_eq!(c.scenario.ego_lane, Some(0));
     assert_eq!(c.road.lanes, 3);
     assert_eq!(c.vehicle, SimConfig::default().vehicle);
     // The JSON form round-trips: it is the override schema.
-    assert_eq!(SimConfig::from_overrides(&SimConfig::default().to_json()).unwrap(), SimConfig::default());
+    assert_eq!(
+        SimConfig::from_overrides(Benchmark::DEFAULT, &SimConfig::default().to_json()).unwrap(),
+        SimConfig::default()
+    );
 }
 
 #[test]

@@ -6,7 +6,7 @@
 
 mod common;
 use vehicle_sim::controller::CounterSteer;
-use vehicle_sim::{Outcome, SimConfig};
+use vehicle_sim::{Benchmark, Outcome, SimConfig};
 
 #[test]
 fn driving_straight_into_an_obstacle_is_a_collision() {
@@ -107,7 +107,9 @@ fn a_car_at_rest_past_every_obstacle_succeeds() {
 
 #[test]
 fn the_time_limit_truncates_without_terminal_reward() {
-    let mut config = SimConfig::default();
+    // Under v2: v3's grip window would end this car (past the no obstacles from the
+    // start, never in grip) long before the limit (tests/grip_window.rs).
+    let mut config = SimConfig::of(Benchmark::V2);
     // Grip never counts: every step is a slide by this threshold.
     config.termination.grip_side_slip = 0.0;
     let mut env = common::env_with(config, &common::pin(0.0, &[]));

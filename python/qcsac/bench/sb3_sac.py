@@ -22,16 +22,21 @@ import time
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, run
+from qcsac._cli import Parser, UsageError, add_benchmark, run
 from qcsac._io import write_json
 from qcsac.extras import require
 from qcsac.learn.settings import TrainSettings
+from qcsac.policy import SB3_SUMMARY
+from qcsac.sim import DEFAULT_BENCHMARK
 
 PROG = "python -m qcsac.bench.sb3_sac"
 
 
-def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) -> dict[str, Any]:
-    """Trains SB3's SAC until ``episodes`` episodes have ended; returns a summary."""
+def train(
+    episodes: int, seed: int, hidden: int, out: Path, threads: int = 1, benchmark: str = DEFAULT_BENCHMARK
+) -> dict[str, Any]:
+    """Trains SB3's SAC on version ``benchmark`` until ``episodes`` episodes have ended; returns a
+    summary (``qcsac.policy.trained_benchmark`` reads its version from it)."""
     require("stable_baselines3", "sb3", "the SB3 baseline")
     import torch
     from stable_baselines3 import SAC
@@ -42,7 +47,7 @@ def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) ->
     sac = TrainSettings(method="sac", fer=False, seed=seed, episodes=episodes, hidden=hidden)
     torch.set_num_threads(threads)
     out.mkdir(parents=True, exist_ok=False)
-    env = BatchVecEnv(sac.num_envs, seed=seed, threads=1)
+    env = BatchVecEnv(sac.num_envs, seed=seed, threads=1, benchmark=benchmark)
     model = SAC(
         "MlpPolicy",
         env,
@@ -83,6 +88,7 @@ def train(episodes: int, seed: int, hidden: int, out: Path, threads: int = 1) ->
         model.learn(total_timesteps=episodes * sac.longest_episode, callback=callback)
     model.save(out / "model.zip")
     return {
+        "benchmark": benchmark,
         "episodes": callback.done,
         "env_steps": int(model.num_timesteps),
         "wall_s": round(time.perf_counter() - start, 1),
@@ -99,13 +105,14 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--hidden", type=int, default=128, help="width of both hidden layers (default 128)")
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     parser.add_argument("--out", type=Path, required=True, help="a new folder for model.zip and metrics.csv")
+    add_benchmark(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1 or args.hidden < 1 or args.threads < 1:
         parser.error("--episodes, --hidden and --threads must be at least 1")
     if args.out.exists():
         raise UsageError(f"--out {args.out} exists; results are never written over")
-    summary = train(args.episodes, args.seed, args.hidden, args.out, args.threads)
-    write_json(args.out / "summary.json", summary)
+    summary = train(args.episodes, args.seed, args.hidden, args.out, args.threads, args.benchmark)
+    write_json(args.out / SB3_SUMMARY, summary)
     print(json.dumps(summary))
     return 0
 

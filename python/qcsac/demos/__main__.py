@@ -5,10 +5,11 @@
 The summary is {"episodes", "steps", "success_rate", "outcomes"} plus the mean episode
 length and return. ``--set NAME=VALUE`` changes a ``DemonstratorSettings`` field (VALUE
 is JSON: ``--set reaction_delay_steps=[0,0]``), ``--competent`` switches every
-imperfection off, ``--config JSON`` overrides simulator settings. ``--minari DIR``
-also writes a Minari copy at DIR; ``--minari-id ID`` names it (default
-qcsac/OversteerAvoidance/demos-v2) and, without ``--minari``, puts it in Minari's own
-datasets folder, where ``minari.load_dataset(ID)`` and ``minari list local`` find it.
+imperfection off, ``--config JSON`` overrides simulator settings and ``--benchmark``
+names the rules' version (v3 unless told). ``--minari DIR`` also writes a Minari copy at
+DIR; ``--minari-id ID`` names it (default qcsac/OversteerAvoidance/demos-VERSION, of the
+benchmark version) and, without ``--minari``, puts it in Minari's own datasets folder,
+where ``minari.load_dataset(ID)`` and ``minari list local`` find it.
 Everything is checked before anything is written: an existing ``--out`` file is replaced
 only with ``--force``, and ``--episodes`` must be at least 1.
 """
@@ -21,10 +22,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
 from qcsac._io import write_json
 from qcsac.demos.generate import generate
-from qcsac.demos.minari_export import DEFAULT_DATASET_ID, check_dataset_id, minari_root, to_minari
+from qcsac.demos.minari_export import check_dataset_id, default_dataset_id, minari_root, to_minari
 from qcsac.demos.settings import DemonstratorSettings
 from qcsac.demos.storage import save, target_problem, written
 from qcsac.extras import require
@@ -44,7 +45,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--minari", type=Path, help="also export a Minari dataset folder here")
     parser.add_argument(
         "--minari-id",
-        help=f"Minari dataset id; alone, exports into Minari's datasets folder (default {DEFAULT_DATASET_ID})",
+        help="Minari dataset id; alone, exports into Minari's datasets folder "
+        f"(default {default_dataset_id('VERSION')}, VERSION being --benchmark's)",
     )
     parser.add_argument("--competent", action="store_true", help="switch every imperfection off")
     parser.add_argument(
@@ -55,6 +57,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--num-envs", type=int, default=256, help="episodes stepped together (default 256)")
     parser.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
+    add_benchmark(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
@@ -86,7 +89,7 @@ def minari_target(args: argparse.Namespace) -> tuple[Path, str] | None:
         return None
     require("minari", "minari", "--minari")
     require("h5py", "minari", "--minari")
-    dataset_id = check_dataset_id(args.minari_id or DEFAULT_DATASET_ID)
+    dataset_id = check_dataset_id(args.minari_id or default_dataset_id(args.benchmark))
     folder = args.minari if args.minari is not None else minari_root() / dataset_id
     if folder.exists():
         raise FileExistsError(f"{folder} exists; the Minari export writes a new dataset")
@@ -97,9 +100,17 @@ def _main(argv: list[str] | None = None) -> int:
     """Runs the command; returns the exit status."""
     args = parse_args(argv)
     settings = settings_from(args)
-    BatchSim(1, seed=0, config=args.config, threads=1)
+    BatchSim(1, seed=0, config=args.config, threads=1)  # an invalid config fails before anything is written
     minari = minari_target(args)
-    dataset = generate(args.episodes, args.seed, settings, args.config, num_envs=args.num_envs, threads=args.threads)
+    dataset = generate(
+        args.episodes,
+        args.seed,
+        settings,
+        args.config,
+        num_envs=args.num_envs,
+        threads=args.threads,
+        benchmark=args.benchmark,
+    )
     save(args.out, dataset)
     summary = written(dataset, args.out)
     if minari is not None:

@@ -27,26 +27,27 @@ DEMONSTRATOR_REVISION = 1
 """Bump when the demonstrator's code changes what it does, so cached sets are remade."""
 
 
-def builtin_key() -> str:
-    """A digest of everything that makes the built-in set."""
+def builtin_key(benchmark: str) -> str:
+    """A digest of everything that makes benchmark ``benchmark``'s built-in set."""
     recipe = {
         "episodes": BUILTIN_EPISODES,
         "seed": BUILTIN_SEED,
         "settings": DemonstratorSettings().to_dict(),
-        "sim": config_digest(),
+        "sim": config_digest(benchmark=benchmark),
         "format_version": FORMAT_VERSION,
         "revision": DEMONSTRATOR_REVISION,
     }
     return hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def builtin_path() -> Path:
-    """The built-in set's file, made now if it is missing or unreadable."""
-    path = cache_dir() / f"demos-builtin-{builtin_key()}.npz"
+def builtin_path(benchmark: str) -> Path:
+    """Benchmark ``benchmark``'s built-in set's file, made now if it is missing or unreadable:
+    the same demonstrator on the same scenarios, recorded under that version's rules."""
+    path = cache_dir() / f"demos-builtin-{builtin_key(benchmark)}.npz"
     if path.is_file():
         try:
             load(path)
             return path
         except DemoFormatError:
             pass  # a damaged cache is remade below
-    return save(path, generate(BUILTIN_EPISODES, BUILTIN_SEED))
+    return save(path, generate(BUILTIN_EPISODES, BUILTIN_SEED, benchmark=benchmark))

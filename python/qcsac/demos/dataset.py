@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import ACTION_SIZE, ENDING_LABELS, OBSERVATION_SIZE, Outcome
+from qcsac.sim import ACTION_SIZE, ENDING_LABELS, OBSERVATION_SIZE, UNNAMED_BENCHMARK, Outcome, rules
 
 _TRUNCATED_OUTCOME = Outcome.TIMEOUT.label
 
@@ -75,6 +75,11 @@ class DemoDataset:
         validate(self)
 
     @property
+    def benchmark(self) -> str:
+        """The benchmark version the episodes were recorded under (a set that names none is v2's)."""
+        return str(self.settings.get("benchmark", UNNAMED_BENCHMARK))
+
+    @property
     def num_steps(self) -> int:
         """Number of transitions T."""
         return int(self.rewards.shape[0])
@@ -110,9 +115,9 @@ class DemoDataset:
         return h.hexdigest()
 
     def outcome_counts(self) -> dict[str, int]:
-        """Episodes per outcome name, every ended outcome listed (zeros included)."""
+        """Episodes per outcome name, every ending of the set's version listed (zeros included)."""
         counts = Counter(str(o) for o in self.episode_outcomes)
-        return {name: counts.get(name, 0) for name in ENDING_LABELS}
+        return {name: counts.get(name, 0) for name in rules(self.benchmark).ending_labels}
 
     def summary(self) -> dict[str, Any]:
         """The summary ``qcsac.demos --json`` writes: episodes, steps, success_rate, outcomes (name -> count)."""

@@ -19,7 +19,7 @@ from qcsac._version import __version__
 from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
 from qcsac.demos.demonstrator import Demonstrator, draw_episode
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.sim import OUTCOME_LABELS, Act, BatchSim, FirstEpisodes
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, Act, BatchSim, FirstEpisodes
 
 
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
@@ -40,8 +40,10 @@ def generate(
     *,
     num_envs: int = 256,
     threads: int | None = None,
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> DemoDataset:
-    """``episodes`` demonstrator episodes of the benchmark (with ``config`` overrides), seeded by ``seed``."""
+    """``episodes`` demonstrator episodes of the benchmark (version ``benchmark``, with ``config``
+    overrides), seeded by ``seed``."""
     if episodes < 0:
         raise ValueError(f"episodes must be >= 0, got {episodes}")
     if seed < 0:
@@ -55,9 +57,10 @@ def generate(
     for first in range(0, episodes, num_envs):
         wave = scenarios[first : first + num_envs]
         draws = [episode_rng(seed, first + k) for k in range(len(wave))]
-        recorded += _run_wave(wave, draws, settings, config, threads)
+        recorded += _run_wave(wave, draws, settings, config, threads, benchmark)
     provenance = {
         "source": "demonstrator",
+        "benchmark": benchmark,
         "seed": seed,
         "episodes": episodes,
         "demonstrator": settings.to_dict(),
@@ -74,6 +77,7 @@ def _run_wave(
     settings: DemonstratorSettings,
     config: dict[str, Any] | None,
     threads: int | None,
+    benchmark: str,
 ) -> list[Episode]:
     """Drives one batch of pinned scenarios with the demonstrator until each has ended once."""
 
@@ -82,7 +86,7 @@ def _run_wave(
         driver.start(np.arange(len(scenarios)), obs, [draw_episode(settings, rng, driver.max_steps) for rng in rngs])
         return lambda o, _: np.clip(driver.act(o), -1.0, 1.0)
 
-    return record_first_episodes(scenarios, drive, config, threads)
+    return record_first_episodes(scenarios, drive, config, threads, benchmark=benchmark)
 
 
 def record_first_episodes(
@@ -90,14 +94,16 @@ def record_first_episodes(
     driver: Callable[[BatchSim, NDArray[np.float32]], Act],
     config: dict[str, Any] | None = None,
     threads: int | None = None,
+    *,
+    benchmark: str,
 ) -> list[Episode]:
-    """Plays each pinned scenario once on one batch and records its episode.
+    """Plays each pinned scenario once on one batch (of version ``benchmark``) and records its episode.
 
     ``driver(sim, obs)``, called once on the reset batch, gives the actions of every step.
     An ended env restarts its pinned scenario at once; only its first run is kept. The
     demonstrator's waves and the oracle's demonstrations (its succeeding action sequences
     played back) are both recorded here."""
-    sim = BatchSim(len(scenarios), seed=0, config=config, threads=threads)
+    sim = BatchSim(len(scenarios), seed=0, config=config, threads=threads, benchmark=benchmark)
     obs = sim.reset(scenarios=scenarios)
     played = FirstEpisodes(sim, obs, driver(sim, obs))
     observations, actions, rewards = [], [], []

@@ -27,13 +27,16 @@ import gymnasium as gym
 import numpy as np
 
 from qcsac.demos.dataset import DemoDataset, DemoFormatError, Episode, from_episodes
-from qcsac.envs import ENV_ID
+from qcsac.envs import env_id
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.extras import available, require
-from qcsac.sim import BENCHMARK_VERSION, OUTCOME_LABELS, BatchSim
+from qcsac.sim import OUTCOME_LABELS, BatchSim
 
-DEFAULT_DATASET_ID = "qcsac/OversteerAvoidance/demos-v2"
-"""Minari id given to exported sets unless another is named."""
+
+def default_dataset_id(benchmark: str) -> str:
+    """Minari id given to an exported set of version ``benchmark`` unless another is named."""
+    return f"qcsac/OversteerAvoidance/demos-{benchmark}"
+
 
 _SETTINGS_KEY = "qcsac_settings"
 AUTHOR = "qcsac contributors"
@@ -59,9 +62,7 @@ def check_dataset_id(dataset_id: str) -> str:
     return dataset_id
 
 
-def to_minari(
-    dataset: DemoDataset, path: str | os.PathLike[str] | None = None, dataset_id: str = DEFAULT_DATASET_ID
-) -> Path:
+def to_minari(dataset: DemoDataset, path: str | os.PathLike[str] | None = None, dataset_id: str | None = None) -> Path:
     """Writes ``dataset`` as the Minari dataset ``dataset_id``; returns its folder.
 
     The folder is ``path`` (which must not exist) or, without one, ``dataset_id`` in
@@ -74,15 +75,16 @@ def to_minari(
     from minari.data_collector import EpisodeBuffer  # type: ignore[import-untyped, unused-ignore]
     from minari.dataset.minari_storage import MinariStorage  # type: ignore[import-untyped, unused-ignore]
 
-    check_dataset_id(dataset_id)
+    dataset_id = check_dataset_id(dataset_id or default_dataset_id(dataset.benchmark))
     # Minari mishandles relative paths (it joins them twice), so every path it sees is absolute.
     target = (minari_root() / dataset_id if path is None else Path(path)).absolute()
     if target.exists():
         raise FileExistsError(f"{target} exists; Minari export writes a new dataset")
     target.parent.mkdir(parents=True, exist_ok=True)
     overrides = dataset.settings.get("config_overrides") or None
-    sim = BatchSim(1, seed=0, config=overrides, threads=1)
-    spec = dataclasses.replace(gym.spec(ENV_ID), kwargs={"config": overrides})
+    sim = BatchSim(1, seed=0, config=overrides, threads=1, benchmark=dataset.benchmark)
+    spec = gym.spec(env_id(dataset.benchmark))
+    spec = dataclasses.replace(spec, kwargs={**spec.kwargs, "config": overrides})
     building = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
         storage = MinariStorage.new(
@@ -123,8 +125,8 @@ def to_minari(
                 "minari_version": minari.__version__,
                 "algorithm_name": str(dataset.settings.get("source", "unknown")),
                 "author": {AUTHOR},
-                "description": DESCRIPTION.format(version=BENCHMARK_VERSION),
-                "benchmark_version": BENCHMARK_VERSION,
+                "description": DESCRIPTION.format(version=dataset.benchmark),
+                "benchmark_version": dataset.benchmark,
                 "outcome_labels": list(OUTCOME_LABELS),
                 _SETTINGS_KEY: json.dumps(dataset.settings, sort_keys=True),
             }

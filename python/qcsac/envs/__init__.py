@@ -1,4 +1,4 @@
-"""Gymnasium registration of the benchmark: ``qcsac/OversteerAvoidance-v2``.
+"""Gymnasium registration of the benchmark: ``qcsac/OversteerAvoidance-v2`` and ``-v3``.
 
 ``import qcsac`` registers it; ``gymnasium.make`` gives the single env and
 ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`` the ``BatchSim``-
@@ -11,28 +11,42 @@ and refuses any other number. A ``config`` that changes ``termination.timeout`` 
 ``timing.control_dt`` changes the limit: pass ``max_episode_steps=episode_steps(config)``
 (``qcsac.sim.episode_steps``) with it, or gymnasium's ``TimeLimit`` keeps 600.
 
-The id's version is the benchmark's (``qcsac.sim.BENCHMARK_VERSION``), as gymnasium's
-convention asks: a new version whenever results stop being comparable. ``-v0`` (which
-served benchmark v1) is gone, so gymnasium names the current id when asked for it.
+The id's version is the benchmark's (``qcsac.sim.BENCHMARKS``), as gymnasium's
+convention asks: a new version whenever results stop being comparable. ``-v2`` is the
+paper's rule (Table I, Fig. 7); ``-v3`` adds the grip window and is the one for new work
+(:data:`ENV_ID`). Each id fixes its version: the envs take it as ``benchmark``, which
+``gymnasium.make`` passes for the id. ``-v0`` (which served benchmark v1) is gone, so
+gymnasium names the current ids when asked for it.
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
-from qcsac.sim import BENCHMARK_VERSION, episode_steps
+from qcsac.sim import BENCHMARKS, DEFAULT_BENCHMARK, episode_steps
 
-ENV_ID = f"qcsac/OversteerAvoidance-{BENCHMARK_VERSION}"
+
+def env_id(benchmark: str) -> str:
+    """The gymnasium id of benchmark version ``benchmark``."""
+    return f"qcsac/OversteerAvoidance-{benchmark}"
+
+
+ENV_ID = env_id(DEFAULT_BENCHMARK)
+"""The id for new work: the default version's."""
+ENV_IDS: tuple[str, ...] = tuple(env_id(b) for b in BENCHMARKS)
+"""Every registered id, oldest version first."""
 
 
 def register_envs() -> None:
     """Registers the env ids once (a second call is a no-op)."""
-    if ENV_ID in gym.registry:
-        return
-    gym.register(
-        id=ENV_ID,
-        entry_point="qcsac.envs.single:OversteerAvoidanceEnv",
-        vector_entry_point="qcsac.envs.vector:OversteerAvoidanceVectorEnv",
-        max_episode_steps=episode_steps(),
-        disable_env_checker=False,
-    )
+    for benchmark, id_ in zip(BENCHMARKS, ENV_IDS):
+        if id_ in gym.registry:
+            continue
+        gym.register(
+            id=id_,
+            entry_point="qcsac.envs.single:OversteerAvoidanceEnv",
+            vector_entry_point="qcsac.envs.vector:OversteerAvoidanceVectorEnv",
+            max_episode_steps=episode_steps(),
+            disable_env_checker=False,
+            kwargs={"benchmark": benchmark},
+        )

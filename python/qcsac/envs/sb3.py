@@ -35,7 +35,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from qcsac.envs.spaces import action_space, observation_scale, observation_space
-from qcsac.sim import OUTCOME_LABELS, BatchSim
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, BatchSim
 from qcsac.topdown import Hud, draw_scene
 
 
@@ -58,7 +58,8 @@ class ScaledObservation(BaseFeaturesExtractor):
 
 
 class BatchVecEnv(VecEnv):
-    """``num_envs`` benchmark envs as one SB3 ``VecEnv``; ``config`` holds simulator overrides."""
+    """``num_envs`` benchmark envs as one SB3 ``VecEnv``; ``config`` holds simulator overrides,
+    ``benchmark`` the rules' version."""
 
     def __init__(
         self,
@@ -68,10 +69,11 @@ class BatchVecEnv(VecEnv):
         config: dict[str, Any] | None = None,
         threads: int | None = None,
         render_mode: str | None = None,
+        benchmark: str = DEFAULT_BENCHMARK,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.sim = BatchSim(num_envs, seed=seed, config=config, threads=threads)
+        self.sim = BatchSim(num_envs, seed=seed, config=config, threads=threads, benchmark=benchmark)
         self.render_mode = render_mode
         self._actions = np.zeros((num_envs, self.sim.action_size), dtype=np.float32)
         self._steps = np.zeros(num_envs, dtype=np.int64)

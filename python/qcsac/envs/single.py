@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
 from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observation = NDArray[np.float32]
@@ -31,7 +31,8 @@ Action = NDArray[np.float32]
 class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
     """The car crosses the kick plate at 70 km/h on a half-grip road and must recover and avoid obstacles.
 
-    ``config`` holds nested overrides of ``qcsac.sim.default_config()``. ``reset`` takes
+    ``config`` holds nested overrides of ``qcsac.sim.default_config()``; ``benchmark`` is the
+    rules' version (the registered id's; ``qcsac.sim.DEFAULT_BENCHMARK`` made directly). ``reset`` takes
     ``options={"scenario": {...}}`` to pin the kick impulse, the obstacles or the ego
     lane for that episode. ``info`` carries ``outcome`` (str), ``reward_terms`` (dict of
     the four unweighted terms) and ``vehicle`` (the car's state as floats; ``vx``, ``vy``
@@ -41,12 +42,15 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}  # noqa: RUF012
 
-    def __init__(self, config: dict[str, Any] | None = None, render_mode: str | None = None) -> None:
+    def __init__(
+        self, config: dict[str, Any] | None = None, render_mode: str | None = None, benchmark: str = DEFAULT_BENCHMARK
+    ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._config = config
-        self._sim = BatchSim(1, config=config, threads=1)
+        self.benchmark = benchmark
+        self._sim = BatchSim(1, config=config, threads=1, benchmark=benchmark)
         self.observation_space = observation_space(self._sim)
         self.action_space = action_space()
         self._action = np.zeros((1, self._sim.action_size), dtype=np.float32)
@@ -160,5 +164,5 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         seed, saved = state.pop("_sim_rebuild")
         self.__dict__.update(state)
-        self._sim = BatchSim(1, seed=seed, config=self._config, threads=1)
+        self._sim = BatchSim(1, seed=seed, config=self._config, threads=1, benchmark=self.benchmark)
         self._sim.load_state(saved)

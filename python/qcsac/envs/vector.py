@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome, episode_steps
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome, episode_steps
 from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observations = NDArray[np.float32]
@@ -72,6 +72,7 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         threads: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
+        benchmark: str = DEFAULT_BENCHMARK,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
@@ -82,7 +83,8 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
         self._config = config
-        self._sim = BatchSim(num_envs, config=config, threads=threads)
+        self.benchmark = benchmark
+        self._sim = BatchSim(num_envs, config=config, threads=threads, benchmark=benchmark)
         # make_vec passes the spec's max_episode_steps; the simulator truncates on its own,
         # so any other number would be a limit this env silently ignores.
         limit = episode_steps(self._sim.config())
@@ -195,5 +197,5 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
     def __setstate__(self, state: dict[str, Any]) -> None:
         num_envs, seed, threads, saved = state.pop("_sim_rebuild")
         self.__dict__.update(state)
-        self._sim = BatchSim(num_envs, seed=seed, config=self._config, threads=threads)
+        self._sim = BatchSim(num_envs, seed=seed, config=self._config, threads=threads, benchmark=self.benchmark)
         self._sim.load_state(saved)

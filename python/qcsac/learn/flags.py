@@ -16,12 +16,14 @@ from typing import Any
 
 from qcsac._cli import json_object
 from qcsac.learn.settings import ABLATIONS, LOG_STD_BOUNDS, METHODS, PRECISIONS, UPDATE_PATHS, TrainSettings
+from qcsac.sim import BENCHMARKS
 
 DEFAULTS = TrainSettings()
 FIELDS = tuple(f.name for f in dataclasses.fields(TrainSettings))
 SWITCHES = ("qnfd", "sddu", "fer")
 """Settings given as ``--x`` / ``--no-x``."""
 CHOICES: dict[str, tuple[str, ...]] = {
+    "benchmark": BENCHMARKS,
     "method": METHODS,
     "ablation": ABLATIONS,
     "device": ("cpu", "cuda"),

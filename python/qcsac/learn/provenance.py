@@ -83,7 +83,7 @@ def run_provenance(
         "versions": versions(),
         "hardware": hardware(threads, precision_check, update_path_check),
         "digests": {
-            "sim_config_sha256": config_digest(sim_config),
+            "sim_config_sha256": config_digest(sim_config, benchmark=settings.benchmark),
             **(demos_from or {"demo_set_sha256": None, "demo_set_path": None}),
         },
     }

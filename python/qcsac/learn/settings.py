@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from qcsac.run_folder import RunFolderError
+from qcsac.sim import DEFAULT_BENCHMARK, UNNAMED_BENCHMARK, check_benchmark
 
 METHODS = ("qcsac", "sac", "bcsac", "bc")
 """Learners: QC-SAC, SAC (no demonstrations), BC-SAC (SAC + λ·log π(a_E|s_E)), BC."""
@@ -38,6 +39,9 @@ hand-derived gradients of the same losses (:mod:`qcsac.learn.fused`), equal to r
 class TrainSettings:
     """A training run. Logged whole at the start of the run (``config.json``)."""
 
+    benchmark: str = DEFAULT_BENCHMARK
+    """The benchmark version trained on (its rules): ``v3`` for new work, ``v2`` for the paper's
+    rule (Table I, Fig. 7). A run made before versions were named is v2's."""
     method: str = "qcsac"
     """Learner: one of :data:`METHODS`."""
     ablation: str = "full"
@@ -113,6 +117,7 @@ class TrainSettings:
     """Simulator overrides (nested, as ``BatchSim.default_config()``)."""
 
     def __post_init__(self) -> None:
+        check_benchmark(self.benchmark)
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
         if self.ablation not in ABLATIONS:
@@ -235,9 +240,9 @@ class TrainSettings:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainSettings:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`; a run saved before versions were named is v2's."""
         fields = {f.name for f in dataclasses.fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in fields})
+        return cls(**{"benchmark": UNNAMED_BENCHMARK} | {k: v for k, v in data.items() if k in fields})
 
 
 RESUMABLE = ("episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every")

@@ -72,7 +72,7 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
     from (:func:`qcsac.learn.provenance.demo_source`: its path and digest)."""
     from qcsac import demos
 
-    path = Path(settings.demos) if settings.demos else demos.builtin_path()
+    path = Path(settings.demos) if settings.demos else demos.builtin_path(settings.benchmark)
     data = demos.load(path)
     if data.observations.shape[1] != observation_size:
         raise ValueError(
@@ -131,7 +131,13 @@ class Trainer:
         self.settings = settings
         check_device(settings.device)
         torch.manual_seed(settings.seed)
-        self.sim = BatchSim(settings.num_envs, seed=settings.seed, config=settings.config or None, threads=1)
+        self.sim = BatchSim(
+            settings.num_envs,
+            seed=settings.seed,
+            config=settings.config or None,
+            threads=1,
+            benchmark=settings.benchmark,
+        )
         n_obs, n_act = self.sim.observation_size, self.sim.action_size
         self.learner = Learner(settings, n_obs, n_act)
         self.replay = ReplayBuffer(settings.buffer_size, n_obs, n_act, settings.device)
@@ -324,7 +330,8 @@ class Trainer:
         s = self.settings
         # One simulator thread: a second would wait on the core another run holds.
         seed = held_out_sim_seed(s.seed)
-        return summarize(*play_episodes(policy, s.eval_episodes, seed, s.config or None, threads=1))
+        played = play_episodes(policy, s.eval_episodes, seed, s.config or None, threads=1, benchmark=s.benchmark)
+        return summarize(*played, benchmark=s.benchmark)
 
     def save(self) -> None:
         """Checkpoint (atomic) and the deployable policy."""

@@ -2,8 +2,9 @@
 
 Labels test episodes 0 … N − 1 of ``qcsac.evaluate --seed S`` (the same scenarios, by
 construction) avoidable, with the actions that succeed, or not found within the
-stated budget. Labels are cached by (config, seed, count, budget); a cached set is
-reused unless ``--recompute``.
+stated budget, under the rules of ``--benchmark`` (v3 unless told; v2's labels of the
+default test set ship with the package). Labels are cached by (version, config, seed,
+count, budget); a cached set is reused unless ``--recompute``.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from qcsac._cli import Parser, json_object, run
+from qcsac._cli import Parser, add_benchmark, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import label_test_scenarios, stderr_progress
@@ -28,6 +29,7 @@ def _main(argv: list[str] | None = None) -> int:
         "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed, as qcsac.evaluate's (default: 0)"
     )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
+    add_benchmark(parser)
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     parser.add_argument(
         "--cem-candidates",
@@ -59,8 +61,10 @@ def _main(argv: list[str] | None = None) -> int:
         args.threads,
         stderr_progress,
         use_cache=not args.recompute,
+        benchmark=args.benchmark,
     )
     summary = labels.summary() | {
+        "benchmark": args.benchmark,
         "seed": args.eval_seed,
         "timing_s": labels.timing,
         "labels": str(path),

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from qcsac.oracle.labels import Label, _obstacle_end
 from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
-from qcsac.sim import ENDING_LABELS, BatchSim, Obs, Outcome, full_config
+from qcsac.sim import BatchSim, Obs, Outcome, full_config, rules
 
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
@@ -146,10 +146,12 @@ def footprint_rear_x(state: dict[str, NDArray[np.float64]], config: dict[str, An
     return rear
 
 
-def pass_steps(labels: list[Label], config: dict[str, Any], threads: int | None = None) -> NDArray[np.int64]:
+def pass_steps(
+    labels: list[Label], config: dict[str, Any], threads: int | None = None, *, benchmark: str
+) -> NDArray[np.int64]:
     """The first step after which each label's car has its rear beyond the last obstacle."""
     n = len(labels)
-    sim = BatchSim(n, seed=0, config=config, threads=threads)
+    sim = BatchSim(n, seed=0, config=config, threads=threads, benchmark=benchmark)
     sim.reset(scenarios=[label.scenario for label in labels])
     end = _obstacle_end([label.scenario for label in labels], config)
     steps = np.full(n, -1, dtype=np.int64)
@@ -166,20 +168,24 @@ def pass_steps(labels: list[Label], config: dict[str, Any], threads: int | None 
     return steps
 
 
-def audit(labels: list[Label], overrides: dict[str, Any] | None = None, threads: int | None = None) -> dict[str, Any]:
-    """Each behaviour's outcome mix and returns over the avoidable ``labels``."""
+def audit(
+    labels: list[Label], overrides: dict[str, Any] | None = None, threads: int | None = None, *, benchmark: str
+) -> dict[str, Any]:
+    """Each behaviour's outcome mix and returns over the avoidable ``labels`` (of version
+    ``benchmark``, played under its rules)."""
     config = full_config(overrides)
     plans = [label.actions for label in labels if label.actions is not None]
     if len(plans) != len(labels):
         raise ValueError("the audit needs avoidable labels (with actions)")
-    passing = pass_steps(labels, config, threads)
+    passing = pass_steps(labels, config, threads, benchmark=benchmark)
     rows: dict[str, Any] = {}
     window: dict[str, Any] = {}
     for b in behaviours():
         driver = AfterPassDriver(plans, passing, b, config)
-        outcomes, rewards, steps = play_pinned(driver, [label.scenario for label in labels], config, threads)
+        scenarios = [label.scenario for label in labels]
+        outcomes, rewards, steps = play_pinned(driver, scenarios, config, threads, benchmark=benchmark)
         returns = rewards.sum(axis=1)
-        rows[b.name] = _row([o.label for o in outcomes], returns, steps)
+        rows[b.name] = _row([o.label for o in outcomes], returns, steps, benchmark)
         cut = passing + GRIP_WINDOW
         late = np.array([o is not Outcome.SUCCESS for o in outcomes]) & (steps > cut)
         late |= np.array([o is Outcome.TIMEOUT for o in outcomes]) & (steps >= cut)
@@ -188,8 +194,9 @@ def audit(labels: list[Label], overrides: dict[str, Any] | None = None, threads:
             late, np.cumsum(rewards, axis=1)[np.arange(len(labels)), np.minimum(cut, steps) - 1] - terminal, returns
         )
         window_outcomes = ["no_grip" if x else o.label for x, o in zip(late, outcomes)]
-        window[b.name] = _row(window_outcomes, window_returns, np.where(late, cut, steps))
+        window[b.name] = _row(window_outcomes, window_returns, np.where(late, cut, steps), benchmark)
     return {
+        "benchmark": benchmark,
         "scenarios": len(labels),
         "episodes": [label.episode for label in labels],
         "pass_step_mean": float(passing.mean()),
@@ -199,8 +206,9 @@ def audit(labels: list[Label], overrides: dict[str, Any] | None = None, threads:
     }
 
 
-def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.int64]) -> dict[str, Any]:
-    names = [*ENDING_LABELS] + (["no_grip"] if "no_grip" in outcomes else [])
+def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.int64], benchmark: str) -> dict[str, Any]:
+    names = list(rules(benchmark).ending_labels)
+    names += [Outcome.NO_GRIP.label] if Outcome.NO_GRIP.label in outcomes and Outcome.NO_GRIP.label not in names else []
     counts = {name: outcomes.count(name) for name in names}
     return {
         "mean_return": float(np.mean(returns)),
@@ -213,13 +221,18 @@ def _row(outcomes: list[str], returns: NDArray[np.float64], steps: NDArray[np.in
 
 
 def play_pinned(
-    driver: AfterPassDriver, scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None
+    driver: AfterPassDriver,
+    scenarios: list[dict[str, Any]],
+    config: dict[str, Any],
+    threads: int | None,
+    *,
+    benchmark: str,
 ) -> tuple[list[Outcome], NDArray[np.float32], NDArray[np.int64]]:
     """Each row's first episode on its pinned scenario (``oracle.replay.roll_out``, up to the
     timeout): outcome, (N, steps) rewards (0 after its end) and its step count."""
     horizon = math.ceil(float(config["termination"]["timeout"]) / float(config["timing"]["control_dt"]) - 1e-9)
     driver.start(np.arange(len(scenarios), dtype=np.int64), np.zeros((len(scenarios), 0), dtype=np.float32))
-    r = roll_out(scenarios, lambda obs, _: driver(obs), horizon, config, threads)
+    r = roll_out(scenarios, lambda obs, _: driver(obs), horizon, config, threads, benchmark=benchmark)
     return (
         [Outcome(int(o)) for o in r.outcome],
         np.ascontiguousarray(r.rewards[: r.steps.max()].T),
@@ -237,8 +250,8 @@ def verdict(rows: dict[str, Any]) -> dict[str, Any]:
 
 
 def table(result: dict[str, Any]) -> str:
-    """The audit as a Markdown table: v2's outcome mix and mean return, and the grip window's."""
-    names = list(ENDING_LABELS)
+    """The audit as a Markdown table: the version's outcome mix and mean return, and the grip window's."""
+    names = list(rules(result["benchmark"]).ending_labels)
     head = ["driver", "mean return", *names, "mean return (window)", "no_grip (window)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, row in result["behaviours"].items():
@@ -249,14 +262,22 @@ def table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def sheet(label: Label, passing: int, behaviour: Behaviour, path: Any, overrides: dict[str, Any] | None) -> Any:
+def sheet(
+    label: Label, passing: int, behaviour: Behaviour, path: Any, overrides: dict[str, Any] | None, benchmark: str
+) -> Any:
     """A contact sheet of one scripted episode (``qcsac.recording``), for the audit's report."""
     from qcsac.recording import play_episodes, save_contact_sheet
 
     assert label.actions is not None
     driver = AfterPassDriver([label.actions], np.array([passing]), behaviour, full_config(overrides))
     trace = play_episodes(
-        driver, seed=0, episodes=1, config=overrides, scenarios=[label.scenario], title=behaviour.name
+        driver,
+        seed=0,
+        episodes=1,
+        config=overrides,
+        scenarios=[label.scenario],
+        title=behaviour.name,
+        benchmark=benchmark,
     )
     frames = list(trace[0].frames())
     picks = np.linspace(0, len(frames) - 1, 8).round().astype(int)
@@ -266,7 +287,7 @@ def sheet(label: Label, passing: int, behaviour: Behaviour, path: Any, overrides
 def _main(argv: list[str] | None = None) -> int:
     from pathlib import Path
 
-    from qcsac._cli import Parser, json_object
+    from qcsac._cli import Parser, add_benchmark, json_object
     from qcsac._io import write_json
     from qcsac.oracle.labels import labels_for
     from qcsac.scoring import TEST_EPISODES
@@ -284,23 +305,27 @@ def _main(argv: list[str] | None = None) -> int:
         help=f"labelled test episodes to draw from (default {TEST_EPISODES})",
     )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
+    add_benchmark(parser)
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     parser.add_argument("--sheet", type=Path, default=None, help="contact sheet of the best-paid non-succeeding driver")
     parser.add_argument("--json", type=Path, default=None, help="write the audit here")
     args = parser.parse_args(argv)
     if args.scenarios < 1:
         parser.error(f"--scenarios must be at least 1, got {args.scenarios}")
-    found = labels_for(args.labels, args.episodes, args.eval_seed, args.config)
+    found = labels_for(args.labels, args.episodes, args.eval_seed, args.config, benchmark=args.benchmark)
     if found is None:
-        raise ValueError(f"no oracle labels of evaluation seed {args.eval_seed}: make them with python -m qcsac.oracle")
+        raise ValueError(
+            f"no oracle labels of evaluation seed {args.eval_seed} on benchmark {args.benchmark}: "
+            f"make them with python -m qcsac.oracle --benchmark {args.benchmark}"
+        )
     labels = found[0]
     avoidable = [label for label in labels.labels if label.avoidable][: args.scenarios]
     if len(avoidable) < args.scenarios:
         raise ValueError(f"only {len(avoidable)} avoidable scenarios are labelled, --scenarios {args.scenarios}")
-    result = audit(avoidable, args.config, args.threads)
+    result = audit(avoidable, args.config, args.threads, benchmark=args.benchmark)
     print(table(result))
     v = result["verdict"]
-    print(f"v2: {'holds' if v['holds'] else 'out-earned by ' + ', '.join(v['out_earned_by'])}")
+    print(f"{args.benchmark}: {'holds' if v['holds'] else 'out-earned by ' + ', '.join(v['out_earned_by'])}")
     w = result["grip_window"]["verdict"]
     print(f"grip window: {'holds' if w['holds'] else 'out-earned by ' + ', '.join(w['out_earned_by'])}")
     if args.sheet is not None:
@@ -309,8 +334,8 @@ def _main(argv: list[str] | None = None) -> int:
         worst = max(failing, key=lambda k: rows[k]["mean_return"])
         k = int(np.argmax(rows[worst]["returns"]))
         by_name = {b.name: b for b in behaviours()}
-        passing = pass_steps([avoidable[k]], full_config(args.config))[0]
-        _, trace = sheet(avoidable[k], int(passing), by_name[worst], args.sheet, args.config)
+        passing = pass_steps([avoidable[k]], full_config(args.config), benchmark=args.benchmark)[0]
+        _, trace = sheet(avoidable[k], int(passing), by_name[worst], args.sheet, args.config, args.benchmark)
         result["sheet"] = {
             "path": str(args.sheet),
             "driver": worst,

@@ -114,6 +114,8 @@ def search(
     settings: CemSettings,
     threads: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    benchmark: str,
 ) -> list[CemResult]:
     """CEM for each scenario from its start mean; all open scenarios share one batch per iteration."""
     rng = np.random.default_rng(settings.seed)
@@ -134,7 +136,12 @@ def search(
         theta[:, 0] = mean[open_]
         pins = [scenarios[i] for i in open_ for _ in range(n)]
         r: Rollouts = roll_out(
-            pins, segment_controller(theta.reshape(-1, 2 * m), settings, config), settings.horizon, config, threads
+            pins,
+            segment_controller(theta.reshape(-1, 2 * m), settings, config),
+            settings.horizon,
+            config,
+            threads,
+            benchmark=benchmark,
         )
         score = progress_score(r, np.repeat(obstacle_end[open_], n)).reshape(len(open_), n)
         still_open = []

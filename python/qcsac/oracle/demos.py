@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac._cli import Parser, run
+from qcsac._cli import Parser, add_benchmark, run
 from qcsac._io import write_json
 from qcsac.demos import DemoDataset, save
 from qcsac.demos.dataset import from_episodes
@@ -31,7 +31,7 @@ from qcsac.demos.generate import record_first_episodes, versions
 from qcsac.demos.storage import target_problem, written
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import Label, Progress, budget, label_scenarios, stderr_progress
-from qcsac.sim import Act, BatchSim, Outcome, full_config
+from qcsac.sim import DEFAULT_BENCHMARK, Act, BatchSim, Outcome, full_config
 
 PROG = "python -m qcsac.oracle.demos"
 CHUNK = 64
@@ -60,8 +60,10 @@ def oracle_demos(
     threads: int | None = None,
     say: Progress | None = None,
     max_candidates: int | None = None,
+    benchmark: str = DEFAULT_BENCHMARK,
 ) -> DemoDataset:
-    """``episodes`` succeeding oracle episodes on the scenario stream of ``seed``."""
+    """``episodes`` succeeding oracle episodes on the scenario stream of ``seed``, under
+    version ``benchmark``'s rules."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     say = say or (lambda _: None)
@@ -73,7 +75,7 @@ def oracle_demos(
     while len(found) < episodes and labelled < limit:
         wanted = max(8, 2 * (episodes - len(found)))  # about twice what is still needed: most are avoidable
         chunk = stream[labelled : labelled + min(CHUNK, wanted)]
-        labels = label_scenarios(chunk, config, seed, settings, threads, say).labels
+        labels = label_scenarios(chunk, config, seed, settings, threads, say, benchmark=benchmark).labels
         found += [(labelled + label.episode, label) for label in labels if label.avoidable]
         labelled += len(chunk)
         say(f"oracle demos: {min(len(found), episodes)} of {episodes} found in {labelled} scenarios")
@@ -83,13 +85,15 @@ def oracle_demos(
         )
     found = found[:episodes]
     kept = [label for _, label in found]
-    recorded = record_first_episodes([label.scenario for label in kept], _play_back(kept), config, threads)
+    scenarios = [label.scenario for label in kept]
+    recorded = record_first_episodes(scenarios, _play_back(kept), config, threads, benchmark=benchmark)
     for (index, _), episode in zip(found, recorded):
         if episode.outcome != Outcome.SUCCESS.label:  # the labels replay bit for bit: this cannot drift
             raise RuntimeError(f"scenario {index}: its oracle actions replay to {episode.outcome}")
     last = found[-1][0]
     provenance = {
         "source": "oracle",
+        "benchmark": benchmark,
         "seed": seed,
         "episodes": episodes,
         "scenario_indices": [index for index, _ in found],
@@ -112,6 +116,7 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--force", action="store_true", help="replace an existing --out file (default: refuse)")
     parser.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
     parser.add_argument("--json", type=Path, help="write the summary JSON here")
+    add_benchmark(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
@@ -119,7 +124,9 @@ def _main(argv: list[str] | None = None) -> int:
         parser.error(f"--seed must be at least 0, got {args.seed}")
     if (problem := target_problem(args.out, args.force)) is not None:
         parser.error(problem)
-    dataset = oracle_demos(args.episodes, args.seed, threads=args.threads, say=stderr_progress)
+    dataset = oracle_demos(
+        args.episodes, args.seed, threads=args.threads, say=stderr_progress, benchmark=args.benchmark
+    )
     save(args.out, dataset)
     source = dataset.settings
     summary = written(dataset, args.out) | {k: source[k] for k in ("scenarios_searched", "not_found", "methods")}

@@ -32,7 +32,7 @@ from qcsac._io import write_atomic
 from qcsac.oracle import cem, manoeuvres
 from qcsac.oracle.replay import progress_score, roll_out
 from qcsac.scoring import evaluation_scenarios
-from qcsac.sim import BENCHMARK_VERSION, BatchSim, FirstEpisodes, Outcome, config_digest, full_config
+from qcsac.sim import BatchSim, FirstEpisodes, Outcome, config_digest, full_config
 
 FORMAT = 1
 """Version of the label file format."""
@@ -190,24 +190,31 @@ def budget(cem_settings: cem.CemSettings) -> dict[str, Any]:
     }
 
 
-def _cache_key(config: dict[str, Any], cem_settings: cem.CemSettings) -> str:
+def _cache_key(config: dict[str, Any], cem_settings: cem.CemSettings, benchmark: str) -> str:
     """What a label file's name carries: the simulator (its digest: version and config) and the budget."""
-    text = json.dumps([config_digest(config), budget(cem_settings)], sort_keys=True)
+    text = json.dumps([config_digest(config, benchmark=benchmark), budget(cem_settings)], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def cache_path(config: dict[str, Any], seed: int, episodes: int, cem_settings: cem.CemSettings) -> Path:
-    """Where the labels of (config, seed, episodes, budget) are cached."""
-    return cache_dir() / f"oracle-{_cache_key(config, cem_settings)}-seed{seed}-n{episodes}.json"
+def cache_path(
+    config: dict[str, Any], seed: int, episodes: int, cem_settings: cem.CemSettings, *, benchmark: str
+) -> Path:
+    """Where the labels of (version, config, seed, episodes, budget) are cached."""
+    return cache_dir() / f"oracle-{_cache_key(config, cem_settings, benchmark)}-seed{seed}-n{episodes}.json"
 
 
 def find_search_labels(
-    seed: int, episodes: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None
+    seed: int,
+    episodes: int,
+    overrides: dict[str, Any] | None = None,
+    cem_settings: cem.CemSettings | None = None,
+    *,
+    benchmark: str,
 ) -> tuple[Labels, Path] | None:
     """The search's labels that cover ``qcsac.evaluate``'s first ``episodes`` test scenarios
-    of ``seed`` and this config (the cache, then the package's), cut to those episodes,
-    with their file; or None."""
-    key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings())
+    of ``seed`` under this version and config (the cache, then the package's), cut to those
+    episodes, with their file; or None."""
+    key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings(), benchmark)
     pattern = re.compile(rf"oracle-{key}-seed{seed}-n(\d+)\.json(\.gz)?")
     found = []
     for folder in (cache_dir(), PACKAGED_DIR):
@@ -241,15 +248,20 @@ def load_policy_labels(path: Path, labels: Labels) -> list[Label]:
 
 
 def find_labels(
-    seed: int, episodes: int, overrides: dict[str, Any] | None = None, cem_settings: cem.CemSettings | None = None
+    seed: int,
+    episodes: int,
+    overrides: dict[str, Any] | None = None,
+    cem_settings: cem.CemSettings | None = None,
+    *,
+    benchmark: str,
 ) -> tuple[Labels, Path] | None:
     """:func:`find_search_labels`, with the policies' labels of the same scenarios merged
     in (``qcsac.oracle.policy_labels``: from the cache, then the package's); or None."""
-    found = find_search_labels(seed, episodes, overrides, cem_settings)
+    found = find_search_labels(seed, episodes, overrides, cem_settings, benchmark=benchmark)
     if found is None:
         return None
     labels, path = found
-    key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings())
+    key = _cache_key(full_config(overrides), cem_settings or cem.CemSettings(), benchmark)
     for folder in (cache_dir(), PACKAGED_DIR):
         for extra in (
             sorted(folder.glob(f"oracle-{key}-seed{seed}-n*{POLICY_LABELS_SUFFIX}")) if folder.is_dir() else []
@@ -258,14 +270,16 @@ def find_labels(
     return labels, path
 
 
-def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides: dict[str, Any] | None) -> Labels:
+def check_labels(
+    labels: Labels, path: Path, episodes: int, seed: int, overrides: dict[str, Any] | None, *, benchmark: str
+) -> Labels:
     """``labels`` cut to the first ``episodes`` test scenarios of ``seed``, or a ValueError naming
     ``path`` when they are another simulator's (benchmark version or config), seed's or scenarios'."""
-    ours = config_digest(overrides)
+    ours = config_digest(overrides, benchmark=benchmark)
     if labels.config_digest != ours:
         raise ValueError(
             f"{path}: labels of another simulator (config digest {labels.config_digest[:16]}, "
-            f"not benchmark {BENCHMARK_VERSION} with this config's {ours[:16]})"
+            f"not benchmark {benchmark} with this config's {ours[:16]})"
         )
     if labels.seed != seed or len(labels.labels) < episodes:
         raise ValueError(
@@ -278,12 +292,14 @@ def check_labels(labels: Labels, path: Path, episodes: int, seed: int, overrides
     return cut
 
 
-def labels_for(path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None) -> tuple[Any, Path] | None:
+def labels_for(
+    path: Path | None, episodes: int, seed: int, config: dict[str, Any] | None, *, benchmark: str
+) -> tuple[Any, Path] | None:
     """The labels to judge with and their file: from ``path`` (which must cover these
-    scenarios of this simulator), else the cached or packaged ones, else None."""
+    scenarios of this simulator, version ``benchmark``), else the cached or packaged ones, else None."""
     if path is None:
-        return find_labels(seed, episodes, config)
-    return check_labels(load_labels(path), path, episodes, seed, config), path
+        return find_labels(seed, episodes, config, benchmark=benchmark)
+    return check_labels(load_labels(path), path, episodes, seed, config, benchmark=benchmark), path
 
 
 def _obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
@@ -297,7 +313,7 @@ def _digest(obs: NDArray[np.float32]) -> str:
 
 
 def _run_bank(
-    scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None, say: Progress
+    scenarios: list[dict[str, Any]], config: dict[str, Any], threads: int | None, say: Progress, benchmark: str
 ) -> tuple[list[Label | None], list[NDArray[np.float32]]]:
     """Bank candidates for every scenario, wave by wave; the first success in bank order wins.
 
@@ -316,7 +332,9 @@ def _run_bank(
             pins = [scenarios[i] for i, plan in zip(chunk, plans) for _ in plan]
             flat = [m for plan in plans for m in plan]
             ego = np.array([scenarios[i]["ego_lane"] for i, plan in zip(chunk, plans) for _ in plan])
-            r = roll_out(pins, manoeuvres.controller(flat, ego, config), BANK_HORIZON, config, threads)
+            r = roll_out(
+                pins, manoeuvres.controller(flat, ego, config), BANK_HORIZON, config, threads, benchmark=benchmark
+            )
             score = progress_score(r, _obstacle_end(pins, config))
             offset = 0
             for i, plan in zip(chunk, plans):
@@ -346,13 +364,16 @@ def label_scenarios(
     cem_settings: cem.CemSettings | None = None,
     threads: int | None = None,
     say: Progress | None = None,
+    *,
+    benchmark: str,
 ) -> Labels:
-    """Labels ``scenarios`` (test episodes 0 … n − 1): the bank, then CEM for what it missed."""
+    """Labels ``scenarios`` (test episodes 0 … n − 1) under version ``benchmark``'s rules: the
+    bank, then CEM for what it missed."""
     say = say or (lambda _: None)
     settings = cem_settings or cem.CemSettings()
     config = full_config(overrides)
     t0 = time.perf_counter()
-    found, starts = _run_bank(scenarios, config, threads, say)
+    found, starts = _run_bank(scenarios, config, threads, say, benchmark)
     t_bank = time.perf_counter() - t0
     hard = [i for i, f in enumerate(found) if f is None]
     if hard:
@@ -368,16 +389,17 @@ def label_scenarios(
             progress=lambda it, left: say(
                 f"cem: iteration {it}/{settings.iterations}, {left} still open, {time.perf_counter() - t0:.0f} s"
             ),
+            benchmark=benchmark,
         )
         for i, res in zip(hard, results):
             if res.actions is not None:
                 found[i] = Label(i, scenarios[i], True, "cem", res.actions, None)
     labels = [f or Label(i, scenarios[i], False) for i, f in enumerate(found)]
-    fill_digests(labels, overrides, threads)
+    fill_digests(labels, overrides, threads, benchmark=benchmark)
     total = time.perf_counter() - t0
     return Labels(
         seed,
-        config_digest(config),
+        config_digest(config, benchmark=benchmark),
         budget(settings),
         labels,
         {"bank": round(t_bank, 1), "cem": round(total - t_bank, 1), "total": round(total, 1)},
@@ -385,14 +407,14 @@ def label_scenarios(
 
 
 def replay(
-    labels: Sequence[Label], overrides: dict[str, Any] | None = None, threads: int | None = None
+    labels: Sequence[Label], overrides: dict[str, Any] | None = None, threads: int | None = None, *, benchmark: str
 ) -> tuple[NDArray[np.int8], NDArray[np.int32], NDArray[np.float32]]:
-    """Plays each label's actions open-loop on a fresh env of its scenario.
+    """Plays each label's actions open-loop on a fresh env of its scenario (version ``benchmark``).
 
     Returns each replay's first outcome, its step and the observation it reached.
     """
     n = len(labels)
-    sim = BatchSim(max(n, 1), seed=0, config=overrides, threads=threads)
+    sim = BatchSim(max(n, 1), seed=0, config=overrides, threads=threads, benchmark=benchmark)
     obs = sim.reset(scenarios=[label.scenario for label in labels] or None)
     length = max((len(label.actions) for label in labels if label.actions is not None), default=0)
     plan = np.zeros((length, max(n, 1), 2), dtype=np.float32)
@@ -404,10 +426,10 @@ def replay(
     return played.outcome[:n], steps[:n], played.final_obs[:n]
 
 
-def fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None) -> None:
+def fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None, *, benchmark: str) -> None:
     """Replays every avoidable label: it must succeed on its last action; records the final digest."""
     avoidable = [label for label in labels if label.avoidable]
-    outcome, steps, final = replay(avoidable, overrides, threads)
+    outcome, steps, final = replay(avoidable, overrides, threads, benchmark=benchmark)
     for label, o, k, obs in zip(avoidable, outcome, steps, final):
         assert label.actions is not None
         if o != Outcome.SUCCESS or k != len(label.actions):
@@ -426,14 +448,17 @@ def label_test_scenarios(
     threads: int | None = None,
     say: Progress | None = None,
     use_cache: bool = True,
+    *,
+    benchmark: str,
 ) -> tuple[Labels, Path]:
-    """The labels of ``qcsac.evaluate --episodes N --seed S``'s scenarios, from the cache or
-    computed and cached."""
+    """The labels of ``qcsac.evaluate --episodes N --seed S``'s scenarios under version
+    ``benchmark``, from the cache or computed and cached."""
     settings = cem_settings or cem.CemSettings()
-    path = cache_path(full_config(overrides), seed, episodes, settings)
+    path = cache_path(full_config(overrides), seed, episodes, settings, benchmark=benchmark)
     if use_cache and path.is_file():
         return load_labels(path), path
-    labels = label_scenarios(evaluation_scenarios(episodes, seed, overrides), overrides, seed, settings, threads, say)
+    scenarios = evaluation_scenarios(episodes, seed, overrides)
+    labels = label_scenarios(scenarios, overrides, seed, settings, threads, say, benchmark=benchmark)
     labels.save(path)
     return labels, path
 

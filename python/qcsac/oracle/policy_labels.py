@@ -32,7 +32,7 @@ from qcsac.oracle.labels import (
 )
 from qcsac.run_folder import POLICY, score_file_name
 from qcsac.scoring import evaluation_batch, test_sim_seed
-from qcsac.sim import Act, FirstEpisodes, Outcome, Policy
+from qcsac.sim import UNNAMED_BENCHMARK, Act, FirstEpisodes, Outcome, Policy
 
 
 def _commit() -> str | None:
@@ -54,6 +54,8 @@ def policy_successes(
     episodes: int,
     seed: int,
     threads: int | None = None,
+    *,
+    benchmark: str,
 ) -> list[Label]:
     """Labels of the scenarios that ``labels`` has as not found and a run's committed score
     has as a success: each run's policy (``load(run)``) is played on evaluate's whole batch,
@@ -67,6 +69,8 @@ def policy_successes(
         if not score_path.is_file() or not (path / POLICY).is_file():
             raise ValueError(f"{path}: no {score_file_name(seed, episodes)} and {POLICY} to take successes from")
         score = json.loads(score_path.read_text())
+        if score.get("benchmark", UNNAMED_BENCHMARK) != benchmark:
+            raise ValueError(f"{score_path}: a score on benchmark {score.get('benchmark')}, not {benchmark}")
         digest = file_digest(path / POLICY)
         if score.get("policy_sha256") not in (None, digest):
             raise ValueError(f"{score_path}: a score of other weights than {path / POLICY}")
@@ -78,7 +82,7 @@ def policy_successes(
         if not wins:
             continue
         policy = load(path)
-        sim, obs = evaluation_batch(episodes, test_sim_seed(seed), threads=threads)
+        sim, obs = evaluation_batch(episodes, test_sim_seed(seed), threads=threads, benchmark=benchmark)
         scenarios = sim.scenarios()
         played = FirstEpisodes(sim, obs, _driver(policy))
         actions = [step.actions for step in played]
@@ -90,7 +94,7 @@ def policy_successes(
             trace = np.stack([a[k] for a in actions[:steps]]).astype(np.float32)
             found[k] = Label(k, scenarios[k], True, "policy", trace, None, source)
     extra = sorted(found.values(), key=lambda label: label.episode)
-    fill_digests(extra, None, threads)
+    fill_digests(extra, None, threads, benchmark=benchmark)
     return extra
 
 

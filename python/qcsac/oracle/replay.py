@@ -53,10 +53,13 @@ def roll_out(
     horizon: int,
     config: dict[str, Any] | None = None,
     threads: int | None = None,
+    *,
+    benchmark: str,
 ) -> Rollouts:
-    """Plays one episode per pin (env i reset to ``pins[i]``) for at most ``horizon`` steps."""
+    """Plays one episode per pin (env i reset to ``pins[i]``) for at most ``horizon`` steps,
+    under version ``benchmark``'s rules."""
     n = len(pins)
-    sim = BatchSim(n, seed=0, config=config, threads=threads)
+    sim = BatchSim(n, seed=0, config=config, threads=threads, benchmark=benchmark)
     obs = sim.reset(scenarios=list(pins))
     actions = np.zeros((horizon, n, 2), dtype=np.float32)
     state = sim.vehicle_state()

@@ -11,35 +11,41 @@ from qcsac._cli import Parser, UsageError, run
 from qcsac._io import write_json
 from qcsac.run_folder import score_file_name
 from qcsac.scoring import TEST_EPISODES
+from qcsac.sim import BENCHMARKS
 from qcsac.study.records import RunRecord, load_runs, policy_digest
 from qcsac.study.summary import GroupSummary, group_runs, summarize_groups
 
 
-def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None) -> None:
+def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None, rescore: str | None = None) -> None:
     """Scores the run's last policy on the test scenarios (``qcsac.scoring.score``, with the
     oracle's labels where they exist) into its folder, noting the episodes it had trained
-    and the weights' digest. A file of that name the study did not write is refused."""
+    and the weights' digest: on the run's own benchmark version, or re-scored on version
+    ``rescore`` into a file of its own. A file of that name the study did not write is refused."""
     from qcsac.learn.hardware import capability
     from qcsac.oracle.labels import labels_for
     from qcsac.policy import load_policy
     from qcsac.scoring import score
 
-    out = run_.path / score_file_name(seed, episodes)
+    benchmark = rescore or run_.benchmark
+    out = run_.path / score_file_name(seed, episodes, rescore)
     if out.exists() and "run_episodes" not in json.loads(out.read_text()):
         raise UsageError(f"{out} was not written by qcsac.study; move it away to score {run_.name}")
     again = " again (it trained on since)" if out.exists() else ""
-    print(f"scoring {run_.name}{again}: {run_.episodes} episodes trained, {episodes} test scenarios", file=sys.stderr)
+    print(
+        f"scoring {run_.name}{again} on {benchmark}: {run_.episodes} episodes trained, {episodes} test scenarios",
+        file=sys.stderr,
+    )
     digest = policy_digest(run_.path)
     config = run_.settings.get("config") or None
-    labels = labels_for(None, episodes, seed, config)
-    summary, _ = score(load_policy(run_.path), run_.path, episodes, seed, config, threads, labels)
+    labels = labels_for(None, episodes, seed, config, benchmark=benchmark)
+    summary, _ = score(load_policy(run_.path), run_.path, episodes, seed, config, threads, labels, benchmark=benchmark)
     # The CPU matters to the returns, not the outcomes (docs/learners.md, reproducibility).
     scored_on = {k: v for k, v in capability().items() if k in ("cpu", "torch_cpu_capability")}
     write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed,
                                "scored_on": scored_on})  # fmt: skip
 
 
-def relabel(runs: list[RunRecord], episodes: int, seed: int) -> None:
+def relabel(runs: list[RunRecord], episodes: int, seed: int, rescore: str | None = None) -> None:
     """Recomputes each scored run's oracle split from its per-episode outcomes under the
     labels as they are now (the search's, with the policies' merged in); no episode is
     replayed. A score whose split is unchanged is left alone."""
@@ -51,12 +57,13 @@ def relabel(runs: list[RunRecord], episodes: int, seed: int) -> None:
     for r in runs:
         if r.test is None:
             continue
-        found = labels_for(None, episodes, seed, r.settings.get("config") or None)
+        benchmark = rescore or r.benchmark
+        found = labels_for(None, episodes, seed, r.settings.get("config") or None, benchmark=benchmark)
         if found is None:
             continue
-        split = oracle_split([by_label[o] for o in r.test["episode_outcomes"]], found)
+        split = oracle_split([by_label[o] for o in r.test["episode_outcomes"]], found, benchmark=benchmark)
         if r.test.get("oracle") != split:
-            write_json(r.path / score_file_name(seed, episodes), r.test | {"oracle": split})
+            write_json(r.path / score_file_name(seed, episodes, rescore), r.test | {"oracle": split})
             print(
                 f"relabelled {r.name}: {split['success_among_avoidable']:.1%} among {split['avoidable']}",
                 file=sys.stderr,
@@ -72,17 +79,32 @@ def prove_labels(runs: list[RunRecord], episodes: int, seed: int, folder: Path, 
 
     if any(r.settings.get("config") for r in runs):
         raise UsageError("--policy-labels takes runs of the default simulator config only")
-    found = find_search_labels(seed, episodes)
+    benchmark = one_benchmark(runs)
+    found = find_search_labels(seed, episodes, benchmark=benchmark)
     if found is None:
         raise UsageError(f"no oracle labels of {episodes} test scenarios of seed {seed}: python -m qcsac.oracle first")
     labels, path = found
     scored = [r.path for r in runs if r.test is not None]
-    extra = policy_successes(labels, scored, load_policy, episodes, seed, threads)
+    extra = policy_successes(labels, scored, load_policy, episodes, seed, threads, benchmark=benchmark)
     out = folder / policy_labels_path(path).name
     save_policy_labels(out, labels, extra)
     for label in extra:
         print(f"test episode {label.episode}: avoidable, proved by {(label.source or {}).get('run')}", file=sys.stderr)
     return out
+
+
+def one_benchmark(runs: list[RunRecord], rescore: str | None = None) -> str:
+    """The one benchmark version these runs are scored on; results of two versions are never
+    pooled, so runs of several are a mistake that names them."""
+    if rescore is not None:
+        return rescore
+    versions = sorted({r.benchmark for r in runs})
+    if len(versions) > 1:
+        raise UsageError(
+            f"these runs trained on benchmarks {', '.join(versions)}, whose results are never pooled: "
+            "pick one with --where benchmark=VERSION (or --rescore VERSION)"
+        )
+    return versions[0]
 
 
 def parse_where(pairs: list[str]) -> dict[str, str]:
@@ -107,12 +129,17 @@ def _matches(setting: Any, value: str) -> bool:
 def select(runs: list[RunRecord], where: dict[str, str]) -> list[RunRecord]:
     """The runs whose settings match every ``where`` filter (none left is a mistake)."""
     for key in where:
-        if all(key not in r.settings for r in runs):
+        if key != "benchmark" and all(key not in r.settings for r in runs):
             raise UsageError(f"--where {key}: no run has the setting {key!r}")
-    kept = [r for r in runs if all(_matches(r.settings.get(k), v) for k, v in where.items())]
+    kept = [r for r in runs if all(_matches(_setting(r, k), v) for k, v in where.items())]
     if not kept:
         raise UsageError("--where " + " ".join(f"{k}={v}" for k, v in where.items()) + ": no run matches")
     return kept
+
+
+def _setting(run_: RunRecord, key: str) -> Any:
+    """A run's setting; the benchmark version is every run's, named or not."""
+    return run_.benchmark if key == "benchmark" else run_.settings.get(key)
 
 
 def _percent(x: float | None) -> str:
@@ -206,6 +233,14 @@ def _main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="recompute every score's oracle split under the labels as they are now (no replay)",
     )
+    parser.add_argument(
+        "--rescore",
+        choices=BENCHMARKS,
+        default=None,
+        metavar="VERSION",
+        help="score and report the runs on this benchmark version instead of the ones they trained on "
+        "(each run's VERSION-rescore-sS-nN.json; no retraining)",
+    )
     args = parser.parse_args(argv)
     episodes = args.evaluate if args.evaluate is not None else args.episodes
     if episodes < 1:
@@ -213,7 +248,8 @@ def _main(argv: list[str] | None = None) -> int:
     if args.threads is not None and args.threads < 1:
         parser.error(f"--threads must be at least 1, got {args.threads}")
     where = parse_where(args.where)
-    runs = select(load_runs(args.root, args.eval_seed, episodes), where)
+    runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
+    one_benchmark(runs, args.rescore)
     if args.evaluate is not None:
         for r in runs:
             if r.test is None and not r.finished:
@@ -222,13 +258,13 @@ def _main(argv: list[str] | None = None) -> int:
                     file=sys.stderr,
                 )
             elif r.test is None:
-                evaluate_run(r, episodes, args.eval_seed, args.threads)
-        runs = select(load_runs(args.root, args.eval_seed, episodes), where)
+                evaluate_run(r, episodes, args.eval_seed, args.threads, args.rescore)
+        runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
     if args.policy_labels is not None:
         print(f"policy labels: {prove_labels(runs, episodes, args.eval_seed, args.policy_labels, args.threads)}")
     if args.relabel:
-        relabel(runs, episodes, args.eval_seed)
-        runs = select(load_runs(args.root, args.eval_seed, episodes), where)
+        relabel(runs, episodes, args.eval_seed, args.rescore)
+        runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
     groups = group_runs(runs, args.by)
     summaries = summarize_groups(groups)
     print(table(summaries))
@@ -240,7 +276,7 @@ def _main(argv: list[str] | None = None) -> int:
     if args.report is not None:
         from qcsac.study.report import write_report
 
-        for path in write_report(runs, args.report):
+        for path in write_report(runs, args.report, one_benchmark(runs, args.rescore)):
             print(f"report: {path}")
     if args.json is not None:
         report = {

@@ -19,6 +19,7 @@ from qcsac.run_folder import (
     score_file_name,
 )
 from qcsac.scoring import TEST_EPISODES
+from qcsac.sim import UNNAMED_BENCHMARK
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,11 @@ class RunRecord:
         return int(self.settings["seed"])
 
     @property
+    def benchmark(self) -> str:
+        """The benchmark version the run trained on (a run made before versions were named is v2's)."""
+        return str(self.settings.get("benchmark", UNNAMED_BENCHMARK))
+
+    @property
     def finished(self) -> bool:
         """Trained its target episodes (a sweep may still raise the target): ``run_folder.finished``."""
         return finished(self.path, int(self.settings["episodes"]))
@@ -91,9 +97,12 @@ def policy_digest(path: Path) -> str | None:
     return file_digest(policy) if policy.exists() else None
 
 
-def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES) -> RunRecord:
+def load_run(
+    path: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES, rescore: str | None = None
+) -> RunRecord:
     """The record of the run folder ``path`` (it must hold config.json), with its test
-    evaluation of (``eval_seed``, ``eval_episodes``) where one scored its current policy."""
+    evaluation of (``eval_seed``, ``eval_episodes``) where one scored its current policy: on
+    the run's own version, or its re-score on version ``rescore``."""
     config = read_json(path / CONFIG)
     settings = config.get("settings") if isinstance(config, dict) else None
     if not isinstance(settings, dict) or not {"seed", "episodes"} <= set(settings):
@@ -111,21 +120,24 @@ def load_run(path: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES)
         curve.append(CurvePoint(episode, float(row["success_rate"]), row.get("mean_return"), steps, wall))
     last = max(cost) if cost else 0
     steps, wall = cost.get(last, (0, 0.0))
-    test_path = path / score_file_name(eval_seed, eval_episodes)
+    test_path = path / score_file_name(eval_seed, eval_episodes, rescore)
     test = read_json(test_path) if test_path.exists() else None
     if test is not None and (test.get("run_episodes") != last or test.get("policy_sha256") != policy_digest(path)):
         test = None  # scored before the run trained on, or before it was trained again
     return RunRecord(path, settings, curve, last, steps, wall, test, training)
 
 
-def load_runs(root: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES) -> list[RunRecord]:
+def load_runs(
+    root: Path, eval_seed: int = 0, eval_episodes: int = TEST_EPISODES, rescore: str | None = None
+) -> list[RunRecord]:
     """Every run folder directly under ``root`` (or ``root`` itself if it is one), by
     name (see :func:`load_run`)."""
     if not root.is_dir():
         raise ValueError(f"{root} is not a folder")
     if (root / CONFIG).exists():
-        return [load_run(root, eval_seed, eval_episodes)]
-    runs = [load_run(p, eval_seed, eval_episodes) for p in sorted(root.iterdir()) if (p / CONFIG).exists()]
+        return [load_run(root, eval_seed, eval_episodes, rescore)]
+    folders = [p for p in sorted(root.iterdir()) if (p / CONFIG).exists()]
+    runs = [load_run(p, eval_seed, eval_episodes, rescore) for p in folders]
     if not runs:
         raise ValueError(f"{root} holds no run folders (no */config.json)")
     return runs

@@ -35,7 +35,7 @@ import numpy as np
 
 from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
-from qcsac.sim import FAILURE_LABELS, Outcome
+from qcsac.sim import UNNAMED_BENCHMARK, Outcome, rules
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import (
     MIN_RUNS,
@@ -144,8 +144,8 @@ class Row:
     """Successes, over its runs, in scenarios the oracle found no way through (its bound: 0)."""
 
 
-def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
-    """Table I's numbers."""
+def table_rows(groups: dict[str, list[RunRecord]], failure_labels: tuple[str, ...]) -> list[Row]:
+    """Table I's numbers (``failure_labels``: its benchmark version's failure columns)."""
     rows = []
     for name, runs in groups.items():
         # Aggregates only over a configuration whose every run is scored.
@@ -168,7 +168,7 @@ def table_rows(groups: dict[str, list[RunRecord]]) -> list[Row]:
                         float(np.mean([t["oracle"]["failures"][f][k] for t in scored]))
                         for k in ("avoidable", "not_found")
                     ]
-                    for f in FAILURE_LABELS
+                    for f in failure_labels
                 }
                 if split
                 else {},
@@ -201,9 +201,12 @@ def _pct(x: float | None) -> str:
 
 
 def markdown(
-    rows: list[Row], paired: list[dict[str, Any]] | None = None, slopes: list[dict[str, Any]] | None = None
+    rows: list[Row],
+    paired: list[dict[str, Any]] | None = None,
+    slopes: list[dict[str, Any]] | None = None,
+    failure_labels: tuple[str, ...] = rules(UNNAMED_BENCHMARK).failure_labels,
 ) -> str:
-    """Table I as Markdown, with its footnotes."""
+    """Table I as Markdown, with its footnotes (``failure_labels``: its version's failure columns)."""
     head = [
         "configuration",
         "paper",
@@ -212,7 +215,7 @@ def markdown(
         "mean",
         "IQM [95% CI over runs]",
         "among avoidable",
-        *(f"{f} (avoid. / not found)" for f in FAILURE_LABELS),
+        *(f"{f} (avoid. / not found)" for f in failure_labels),
         "episodes",
         "env steps",
         "train h",
@@ -229,7 +232,7 @@ def markdown(
             _pct(r.mean),
             iqm,
             _pct(r.among_avoidable),
-            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in FAILURE_LABELS),
+            *(f"{r.failures[f][0]:.1f} / {r.failures[f][1]:.1f}" if r.failures else "–" for f in failure_labels),
             f"{r.episodes:,.0f}",
             f"{r.env_steps:,.0f}",
             f"{r.hours:.2f}",
@@ -462,12 +465,14 @@ def _interval_panel(ax: Any, present: dict[str, list[RunRecord]], colours: list[
     ax.set_xlim(0, 100)
 
 
-def write_report(runs: list[RunRecord], out: Path) -> list[Path]:
-    """Writes table1.md, the figures that have runs, and report.json into ``out``."""
+def write_report(runs: list[RunRecord], out: Path, benchmark: str = UNNAMED_BENCHMARK) -> list[Path]:
+    """Writes table1.md, the figures that have runs, and report.json into ``out``, for runs
+    scored on version ``benchmark`` (the paper's Table I and Fig. 7 are v2's)."""
+    failure_labels = rules(benchmark).failure_labels
     groups = by_configuration(runs)
-    rows = table_rows(groups)
+    rows = table_rows(groups, failure_labels)
     paired, slopes = paired_tests(groups), late_slopes(groups)
-    written = [write_atomic(out / "table1.md", markdown(rows, paired, slopes))]
+    written = [write_atomic(out / "table1.md", markdown(rows, paired, slopes, failure_labels))]
     for key in FIGURES:
         path = out / f"fig{key}.png"
         if figure(key, groups, path):
