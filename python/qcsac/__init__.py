@@ -1,9 +1,9 @@
 """qcsac: learning-based oversteer control and collision avoidance (Lee & Kong).
 
 The simulator is the Rust crate ``vehicle_sim`` behind ``qcsac.sim``; importing this
-package registers the gymnasium env ``qcsac/OversteerAvoidance-v2``. It needs neither
-torch nor any optional package: learning, video, Minari and the driving recorder are
-extras (``pip install 'qcsac[train]'`` …).
+package registers the gymnasium envs ``qcsac/OversteerAvoidance-v3`` (new work) and
+``-v2`` (the paper's rule). It needs neither torch nor any optional package: learning,
+video, Minari and the driving recorder are extras (``pip install 'qcsac[train]'`` …).
 """
 
 from __future__ import annotations

@@ -192,7 +192,7 @@ impl Env {
             self.pass_step = Some(self.steps);
         }
         let outcome = c.termination.outcome(
-            c.benchmark,
+            c.benchmark.grip_window(),
             &EndChecks {
                 collided: self.world.hits_obstacle(&pose, half),
                 off_road: self.world.off_road(&pose, half),

@@ -1,10 +1,9 @@
 //! How an episode ends: collision, off-road, spin, stalled, success, no grip, or the
 //! timeout (the paper's section IV-E, with benchmark v2's rules: a success passes every
 //! obstacle and holds grip for 100 steps, standing or not; a car that stops before the
-//! obstacles has stalled; v3 adds the grip window, [`crate::benchmark`]; see
+//! obstacles has stalled; v3 adds the grip window, `crate::benchmark`; see
 //! `docs/benchmark.md`).
 
-use crate::benchmark::Benchmark;
 use crate::error::{positive, within, Result};
 use serde::{Deserialize, Serialize};
 
@@ -143,9 +142,10 @@ pub struct EndChecks {
 }
 
 impl TerminationParams {
-    /// The outcome under `rules`, failures first: collision, off-road, spin, stalled,
-    /// then success, no grip (v3: the window is over), timeout.
-    pub fn outcome(&self, rules: Benchmark, c: &EndChecks) -> Outcome {
+    /// The outcome, failures first: collision, off-road, spin, stalled, then success, no
+    /// grip (where the rules have a grip window, `Benchmark::grip_window`, and it is over),
+    /// timeout.
+    pub fn outcome(&self, grip_window: Option<u32>, c: &EndChecks) -> Outcome {
         if c.collided {
             Outcome::Collision
         } else if c.off_road {
@@ -156,7 +156,7 @@ impl TerminationParams {
             Outcome::Stalled
         } else if c.grip_steps >= self.grip_steps && c.passed_obstacles {
             Outcome::Success
-        } else if rules.grip_window().zip(c.steps_since_pass).is_some_and(|(window, since)| since >= window) {
+        } else if grip_window.zip(c.steps_since_pass).is_some_and(|(window, since)| since >= window) {
             Outcome::NoGrip
         } else if c.time >= self.timeout - 1e-9 {
             Outcome::Timeout

@@ -77,18 +77,18 @@ fn failures_come_before_the_window_and_success_at_its_last_step_counts() {
     let t = TerminationParams::default();
     let past =
         EndChecks { passed_obstacles: true, steps_since_pass: Some(GRIP_WINDOW), time: 10.0, ..Default::default() };
-    assert_eq!(t.outcome(Benchmark::V3, &past), Outcome::NoGrip);
-    assert_eq!(t.outcome(Benchmark::V2, &past), Outcome::Running);
+    assert_eq!(t.outcome(Benchmark::V3.grip_window(), &past), Outcome::NoGrip);
+    assert_eq!(t.outcome(Benchmark::V2.grip_window(), &past), Outcome::Running);
     let inside = EndChecks { steps_since_pass: Some(GRIP_WINDOW - 1), ..past };
-    assert_eq!(t.outcome(Benchmark::V3, &inside), Outcome::Running);
+    assert_eq!(t.outcome(Benchmark::V3.grip_window(), &inside), Outcome::Running);
     let succeeding = EndChecks { grip_steps: t.grip_steps, ..past };
-    assert_eq!(t.outcome(Benchmark::V3, &succeeding), Outcome::Success);
+    assert_eq!(t.outcome(Benchmark::V3.grip_window(), &succeeding), Outcome::Success);
     let colliding = EndChecks { collided: true, ..past };
-    assert_eq!(t.outcome(Benchmark::V3, &colliding), Outcome::Collision);
+    assert_eq!(t.outcome(Benchmark::V3.grip_window(), &colliding), Outcome::Collision);
     // The window outranks the time limit: a window ending at the limit is no_grip.
     let at_limit = EndChecks { time: t.timeout, ..past };
-    assert_eq!(t.outcome(Benchmark::V3, &at_limit), Outcome::NoGrip);
-    assert_eq!(t.outcome(Benchmark::V2, &at_limit), Outcome::Timeout);
+    assert_eq!(t.outcome(Benchmark::V3.grip_window(), &at_limit), Outcome::NoGrip);
+    assert_eq!(t.outcome(Benchmark::V2.grip_window(), &at_limit), Outcome::Timeout);
 }
 
 #[test]

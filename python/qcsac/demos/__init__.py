@@ -4,7 +4,7 @@
 - ``DemoDataset`` holds (s, a, r, s', terminated, truncated) with episode boundaries, returns,
   outcomes and the settings that made it; ``save``/``load`` write and read it
   (docs/demonstrations.md describes the file), ``to_minari``/``from_minari`` convert it;
-- ``builtin_path()`` is the built-in set the other commands use by default;
+- ``builtin_path(benchmark)`` is a version's built-in set the other commands use by default;
 - ``python -m qcsac.demos`` is the command line.
 """
 

@@ -1,4 +1,4 @@
-"""``qcsac/OversteerAvoidance-v2``: one benchmark episode at a time, as a gymnasium Env.
+"""``qcsac/OversteerAvoidance-v2`` and ``-v3``: one benchmark episode at a time, as a gymnasium Env.
 
 It runs on a ``BatchSim`` of one env, so it shares every line of physics, reward and
 autoreset logic with the vector env. The batch resets an ended episode within the step;

@@ -1,4 +1,4 @@
-"""The vector env of ``qcsac/OversteerAvoidance-v2``: N episodes on one ``BatchSim``.
+"""The vector env of ``qcsac/OversteerAvoidance-v2`` and ``-v3``: N episodes on one ``BatchSim``.
 
 Made by ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``. Two
 autoreset modes (``metadata["autoreset_mode"]``, chosen with ``autoreset_mode=``):
