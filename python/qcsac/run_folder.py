@@ -6,7 +6,7 @@ Torch-free: the sweep's driver, the study and policy loading read folders withou
 | file | what | written by |
 |---|---|---|
 | ``config.json`` | settings and provenance (versions, git, digests, CPU); each resume appended | train |
-| ``metrics.csv`` | one row per training episode (:data:`METRICS`) | train |
+| ``metrics.csv`` | one row per training episode (:func:`metrics_columns`) | train |
 | ``eval.jsonl`` | one periodic held-out evaluation per line | train |
 | ``checkpoint.pt``, ``checkpoint.prev.pt`` | the run's whole state, and the one before | train |
 | ``policy.pt`` | the deployable actor | train |
@@ -78,6 +78,16 @@ METRICS = (
     "wall_s",
 )
 """Columns of ``metrics.csv``, one row per training episode."""
+ACTOR_GRADIENT_METRICS = ("actor_grad_sac", "actor_grad_demo")
+"""With ``--grad-norms``, the columns after :data:`METRICS`: the episode's mean over its
+updates of the L2 norm of the actor's gradient from the SAC term alone and from the
+demonstration term alone."""
+
+
+def metrics_columns(grad_norms: bool) -> tuple[str, ...]:
+    """The columns of a run's ``metrics.csv``: :data:`METRICS`, then with ``grad_norms``
+    :data:`ACTOR_GRADIENT_METRICS`."""
+    return (*METRICS, *ACTOR_GRADIENT_METRICS) if grad_norms else METRICS
 
 
 class RunFolderError(ValueError):
@@ -197,10 +207,10 @@ class MetricsFollower:
         return self.progress
 
 
-def write_metrics(path: Path, rows: list[dict[str, Any]]) -> None:
+def write_metrics(path: Path, rows: list[dict[str, Any]], columns: tuple[str, ...] = METRICS) -> None:
     """Rewrites ``metrics.csv`` with ``rows`` atomically (a resume cuts it back to its checkpoint)."""
     text = io.StringIO()
-    writer = csv.DictWriter(text, fieldnames=METRICS, lineterminator="\r\n")
+    writer = csv.DictWriter(text, fieldnames=columns, lineterminator="\r\n")
     writer.writeheader()
     writer.writerows(rows)
     write_atomic(path, text.getvalue())

@@ -14,20 +14,23 @@ import os
 from pathlib import Path
 from typing import Any
 
-from qcsac.run_folder import METRICS, METRICS_FILE, TENSORBOARD, read_metrics, write_metrics
+from qcsac.run_folder import ACTOR_GRADIENT_METRICS, METRICS, METRICS_FILE, TENSORBOARD, read_metrics, write_metrics
 
 
 class RunLog:
     """Appends metrics rows to ``metrics.csv`` and scalars to TensorBoard."""
 
-    def __init__(self, out: Path, keep_rows: int | None, keep_steps: int | None = None) -> None:
+    def __init__(
+        self, out: Path, keep_rows: int | None, keep_steps: int | None = None, columns: tuple[str, ...] = METRICS
+    ) -> None:
         """``keep_rows``, ``keep_steps``: on resume, the checkpoint's episode count and env steps
-        (later rows and events are dropped)."""
+        (later rows and events are dropped); ``columns``: metrics.csv's
+        (:func:`qcsac.run_folder.metrics_columns`)."""
         self.path = out / METRICS_FILE
         # On resume the rows up to the checkpoint, a torn last one left out (with a warning).
-        write_metrics(self.path, read_metrics(self.path)[:keep_rows] if keep_rows is not None else [])
+        write_metrics(self.path, read_metrics(self.path)[:keep_rows] if keep_rows is not None else [], columns)
         self.file = self.path.open("a", newline="")
-        self.writer = csv.DictWriter(self.file, fieldnames=METRICS)
+        self.writer = csv.DictWriter(self.file, fieldnames=columns)
         try:
             from torch.utils.tensorboard import SummaryWriter
 
@@ -52,6 +55,7 @@ class RunLog:
                 "mean_c",
                 "nonzero_c",
                 "demo_mean_return",
+                *(k for k in ACTOR_GRADIENT_METRICS if k in row),
             ):
                 value = row[key]
                 if isinstance(value, (int, float)):
