@@ -21,6 +21,7 @@ import pytest
 
 from helpers import run_metrics
 from qcsac import run_folder
+from qcsac.learn.flags import SWITCHES
 from qcsac.learn.settings import TrainSettings
 from qcsac.sweep import grid, rundir
 from qcsac.sweep.__main__ import main as sweep_main
@@ -86,7 +87,7 @@ EVERY_SETTING: dict[str, Any] = {
     "learning_starts": 64, "target_entropy": -1.5, "initial_alpha": 0.5, "bc_lambda": 0.2,
     "bc_action_clip": 0.99, "fer_scale": 0.25, "demos": "d.npz", "demo_capacity": 10, "eval_every": 5,
     "eval_episodes": 3, "checkpoint_every": 4, "status_every": 2, "config": {"road": {"friction": 1.0}},
-    "log_std_bound": "clip", "update_path": "eager",
+    "log_std_bound": "clip", "update_path": "eager", "demo_term_scale": 2.0, "grad_norms": True,
 }  # fmt: skip
 """A value other than the default for every setting (the method apart: an ablation is QC-SAC's;
 the update path apart: the fast paths compute in fp32, and the precision here is bf16)."""
@@ -104,7 +105,7 @@ def test_train_flags_give_train_the_same_settings(tmp_path: Path) -> None:
     assert {k: v for k, v in parsed.items() if v is not None} == EVERY_SETTING
     assert all(type(parsed[k]) is type(v) for k, v in EVERY_SETTING.items())
     texts = [f"{flags[i][2:]}={flags[i + 1]}" for i in range(len(flags) - 1) if not flags[i + 1].startswith("--")]
-    assert grid.parse_assignments(texts) == {k: v for k, v in EVERY_SETTING.items() if k not in ("qnfd", "sddu", "fer")}
+    assert grid.parse_assignments(texts) == {k: v for k, v in EVERY_SETTING.items() if k not in SWITCHES}
 
 
 def test_the_committed_study_keeps_its_run_names_and_settings() -> None:

@@ -19,7 +19,7 @@ from qcsac.learn.settings import ABLATIONS, LOG_STD_BOUNDS, METHODS, PRECISIONS,
 
 DEFAULTS = TrainSettings()
 FIELDS = tuple(f.name for f in dataclasses.fields(TrainSettings))
-SWITCHES = ("qnfd", "sddu", "fer")
+SWITCHES = ("qnfd", "sddu", "fer", "grad_norms")
 """Settings given as ``--x`` / ``--no-x``."""
 CHOICES: dict[str, tuple[str, ...]] = {
     "method": METHODS,

@@ -14,6 +14,10 @@ With ``update_path="fused"`` (or ``"compiled"``) the same step is computed by
 
 With ``precision="bf16"`` the network passes of the update run on bf16 copies of the
 weights (:mod:`qcsac.learn.precision`); everything else, acting included, is fp32.
+
+``grad_norms`` also measures, on the same graph before the actor's backward, the L2 norm
+of the actor's gradient from J_SAC alone and from the demonstration term alone;
+``demo_term_scale`` multiplies the demonstration term (both eager only).
 """
 
 from __future__ import annotations
@@ -32,9 +36,11 @@ from qcsac.learn.qco import l1_per_row, q_compared_weight, qco_bc_loss
 from qcsac.learn.qnfd import critic_batch
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch
+from qcsac.run_folder import ACTOR_GRADIENT_METRICS
 
 STAT_NAMES = ("critic_loss", "actor_loss", "alpha", "mean_c", "nonzero_c")
-"""What :meth:`Learner.update` accumulates, in this order."""
+"""What :meth:`Learner.update` accumulates, in this order; with ``grad_norms``
+:data:`~qcsac.run_folder.ACTOR_GRADIENT_METRICS` follow (:attr:`Learner.stat_names`)."""
 
 
 class Learner:
@@ -60,7 +66,8 @@ class Learner:
                 network.keep_bf16_copies()
         self.generator = torch.Generator(device=device)
         self.generator.manual_seed(settings.seed)
-        self.stats = torch.zeros(len(STAT_NAMES), dtype=torch.float64)
+        self.stat_names = (*STAT_NAMES, *ACTOR_GRADIENT_METRICS) if settings.grad_norms else STAT_NAMES
+        self.stats = torch.zeros(len(self.stat_names), dtype=torch.float64)
         self.updates_since_read = 0
         self.phases = fused.Phases.for_run(settings, observation_size, action_size)
 
@@ -119,12 +126,14 @@ class Learner:
             action, log_prob = self.actor.sample(actor_obs, self.generator)
             q_pi = self.critic.min_q(actor_obs, action)
         self.critic.requires_grad_(True)
-        actor_loss = (alpha * log_prob[:m] - q_pi[:m]).mean()
+        actor_loss = sac_term = (alpha * log_prob[:m] - q_pi[:m]).mean()
         mean_c = torch.zeros(())
         nonzero_c = torch.zeros(())
+        demo_term: torch.Tensor | None = None
         if qco_demo is not None:
             weight = q_compared_weight(q_target_demo, q_pi[m:])
-            actor_loss = actor_loss + qco_bc_loss(weight, action[m:], qco_demo.action)
+            demo_term = self._scaled(qco_bc_loss(weight, action[m:], qco_demo.action))
+            actor_loss = actor_loss + demo_term
             mean_c = weight.mean()
             nonzero_c = (weight > 0).float().mean()
         elif s.method == "bcsac":
@@ -132,7 +141,9 @@ class Learner:
                 raise ValueError("BC-SAC needs a demonstration batch")
             with self._passes():
                 demo_log_prob = self.actor.log_prob(demo.obs, demo.action, s.bc_action_clip)
-            actor_loss = actor_loss - s.bc_lambda * demo_log_prob.mean()
+            demo_term = self._scaled(s.bc_lambda * demo_log_prob.mean())
+            actor_loss = actor_loss - demo_term
+        grad_norms = self._actor_grad_norms(sac_term, demo_term) if s.grad_norms and demo_term is not None else ()
         self._step(self.actor_optim, actor_loss, self.actor)
 
         alpha_loss = -(self.log_alpha * (log_prob[:m].detach() + s.target_entropy)).mean()
@@ -141,7 +152,27 @@ class Learner:
         with torch.no_grad():
             torch._foreach_lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), s.tau)
         self.critic_target.refresh_bf16_copies()
-        self._accumulate(critic_loss.detach(), actor_loss.detach(), alpha, mean_c.detach(), nonzero_c)
+        self._accumulate(critic_loss.detach(), actor_loss.detach(), alpha, mean_c.detach(), nonzero_c, *grad_norms)
+
+    def _scaled(self, demo_term: torch.Tensor) -> torch.Tensor:
+        """The demonstration term times ``demo_term_scale``; at 1 not multiplied at all, so
+        the default update's arithmetic is what it was before the setting."""
+        scale = self.settings.demo_term_scale
+        return demo_term if scale == 1.0 else demo_term * scale
+
+    def _actor_grad_norms(self, *terms: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """Each term's own actor gradient, L2 norm over all the actor's weights together (fp32).
+
+        ``autograd.grad`` on the update's graph, kept for the backward that follows: it
+        writes no ``.grad``, so the step is bit for bit the one without it. The gradients
+        are taken where the passes take them (the bf16 copies under bf16), as the step's."""
+        weights = self.actor.gradient_weights()
+        norms = []
+        for term in terms:
+            grads = torch.autograd.grad(term, weights, retain_graph=True, allow_unused=True)
+            flat = [g.float().reshape(-1) for g in grads if g is not None]
+            norms.append(torch.linalg.vector_norm(torch.cat(flat)) if flat else torch.zeros(()))
+        return tuple(norms)
 
     def _passes(self) -> AbstractContextManager[None]:
         """The arithmetic of the update's network passes: on the bf16 copies, or as they are."""
@@ -166,10 +197,10 @@ class Learner:
     def read_stats(self) -> dict[str, float]:
         """Means of the update statistics since the last read (NaN when there were none)."""
         n = self.updates_since_read
-        values = (self.stats / n).tolist() if n else [float("nan")] * len(STAT_NAMES)
+        values = (self.stats / n).tolist() if n else [float("nan")] * len(self.stat_names)
         self.stats.zero_()
         self.updates_since_read = 0
-        return dict(zip(STAT_NAMES, values))
+        return dict(zip(self.stat_names, values))
 
     @property
     def alpha(self) -> float:

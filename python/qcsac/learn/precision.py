@@ -46,6 +46,11 @@ class MasterWeights(nn.Module):
         """What the passes multiply by, in :meth:`parameters` order."""
         return self._copies if self.use_copies else list(self.parameters())
 
+    def gradient_weights(self) -> list[torch.Tensor]:
+        """What the update's passes take weight gradients for: the bf16 copies where they are
+        kept, else the parameters (in :meth:`parameters` order)."""
+        return self._copies or list(self.parameters())
+
     @torch.no_grad()
     def refresh_bf16_copies(self) -> None:
         """The copies rounded again from the parameters, in place (no-op without copies)."""

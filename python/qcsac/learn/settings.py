@@ -93,6 +93,14 @@ class TrainSettings:
     tanh-squashed π has no density at ±1, where 15% of the built-in set's steering sits,
     and a clip at 1 − 1e-6 makes those few rows dominate the loss (chosen by a sweep on a
     held-out seed, results/v2-bcsac-clip)."""
+    demo_term_scale: float = 1.0
+    """QC-SAC and BC-SAC: a constant factor on the actor's demonstration term (QCO's C-weighted
+    L1, BC-SAC's −λ·log π(a_E|s_E)); 1 leaves the loss as it is (experiment 4's arm scaled to
+    parity with the SAC term, results/why-v2/04-qco-strength)."""
+    grad_norms: bool = False
+    """QC-SAC and BC-SAC: log each update's L2 norms of the actor's gradient from the SAC term
+    alone and from the demonstration term alone (metrics.csv's ``actor_grad_sac`` and
+    ``actor_grad_demo``, per-episode means); the update itself is unchanged."""
     fer_scale: float = 0.5
     """FER: the half-normal's σ as a share of the buffer's current size (smaller focuses
     harder on recent data)."""
@@ -180,6 +188,21 @@ class TrainSettings:
             raise ValueError(f"bc_action_clip must be in (0, 1), got {self.bc_action_clip}")
         if self.fer_scale <= 0.0:
             raise ValueError(f"fer_scale must be > 0, got {self.fer_scale}")
+        if self.demo_term_scale <= 0.0 or not math.isfinite(self.demo_term_scale):
+            raise ValueError(f"demo_term_scale must be a positive finite number, got {self.demo_term_scale}")
+        for name, given, does in (
+            ("demo_term_scale", self.demo_term_scale != 1.0, "scales"),
+            ("grad_norms", self.grad_norms, "measures the gradient of"),
+        ):
+            if given and not self.has_demo_term:
+                raise ValueError(
+                    f"{name} {does} the actor's demonstration term; {self.method} has none (qcsac and bcsac do)"
+                )
+            if given and self.update_path != "eager":
+                raise ValueError(
+                    f"{name} is implemented on the eager update path only; it needs update_path eager, "
+                    f"got {self.update_path}"
+                )
 
     @property
     def longest_episode(self) -> int:
@@ -192,6 +215,11 @@ class TrainSettings:
     def uses_qco(self) -> bool:
         """QC-SAC's Q-compared BC term is in the actor loss."""
         return self.method == "qcsac"
+
+    @property
+    def has_demo_term(self) -> bool:
+        """The actor loss adds a demonstration term to J_SAC (QC-SAC's QCO, BC-SAC's log π)."""
+        return self.method in ("qcsac", "bcsac")
 
     @property
     def uses_qnfd(self) -> bool:

@@ -41,12 +41,14 @@ from qcsac.learn.sddu import initial_mean_return, offer_episode
 from qcsac.learn.settings import TrainSettings, resume_settings
 from qcsac.learn.transitions import Batch, DemoSet, ReplayBuffer
 from qcsac.run_folder import (
+    ACTOR_GRADIENT_METRICS,
     CHECKPOINT,
     EVALS,
     POLICY,
     SUMMARY,
     RunFolderError,
     append_jsonl,
+    metrics_columns,
     prepare_folder,
     record_resume,
     trim_evals,
@@ -171,6 +173,7 @@ class Trainer:
                 out,
                 keep_rows=self.episodes_done if resume is not None else None,
                 keep_steps=self.env_steps if resume is not None else None,
+                columns=metrics_columns(settings.grad_norms),
             )
         except BaseException:
             self._lock.release()
@@ -303,6 +306,7 @@ class Trainer:
                 "sddu_appended": int(appended),
                 "alpha": self.learner.alpha if s.uses_critics else float("nan"),
                 **{k: stats[k] for k in ("critic_loss", "actor_loss", "mean_c", "nonzero_c")},
+                **{k: stats[k] for k in ACTOR_GRADIENT_METRICS if s.grad_norms},
                 "wall_s": round(time.perf_counter() - start, 3),
             }
             self.log.episode(row)
