@@ -20,7 +20,7 @@ from qcsac.sim import BENCHMARKS
 
 DEFAULTS = TrainSettings()
 FIELDS = tuple(f.name for f in dataclasses.fields(TrainSettings))
-SWITCHES = ("qnfd", "sddu", "fer")
+SWITCHES = ("qnfd", "sddu", "fer", "grad_norms")
 """Settings given as ``--x`` / ``--no-x``."""
 CHOICES: dict[str, tuple[str, ...]] = {
     "benchmark": BENCHMARKS,
