@@ -7,6 +7,10 @@ extension in ``python/qcsac``), one after the other on one torch thread, and com
 every column but the wall clock.
 
 ``python tools/training_matches.py ../study-tree . --method qcsac --episodes 40``
+
+The control is a commit from before benchmark versions were named (v2's, by omission);
+the candidate is told ``--benchmark v2`` (``--benchmark`` changes that), since a checkout
+that has versions trains on v3 unless told.
 """
 
 from __future__ import annotations
@@ -23,10 +27,10 @@ from pathlib import Path
 WALL_CLOCK = {"wall_s"}
 
 
-def train(tree: Path, out: Path, args: argparse.Namespace) -> None:
+def train(tree: Path, out: Path, args: argparse.Namespace, extra: list[str]) -> None:
     flags = ["--method", args.method, "--seed", str(args.seed), "--episodes", str(args.episodes),
              "--hidden", "128", "--precision", "fp32", "--eval-every", str(args.eval_every),
-             "--eval-episodes", "10", "--threads", "1", "--out", str(out)]  # fmt: skip
+             "--eval-episodes", "10", "--threads", "1", "--out", str(out), *extra]  # fmt: skip
     env = os.environ | {"PYTHONPATH": str(tree / "python"), "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     subprocess.run([sys.executable, "-m", "qcsac.train", *flags], cwd=tree, env=env, check=True,
                    stdout=subprocess.DEVNULL)  # fmt: skip
@@ -51,11 +55,12 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--eval-every", type=int, default=20)
+    parser.add_argument("--benchmark", default="v2", help="the candidate's --benchmark (default v2, the control's)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         outs = [Path(tmp) / "control", Path(tmp) / "candidate"]
-        for tree, out in zip((args.control, args.candidate), outs):
-            train(tree.resolve(), out, args)
+        for tree, out, extra in zip((args.control, args.candidate), outs, ([], ["--benchmark", args.benchmark])):
+            train(tree.resolve(), out, args, extra)
         a, b = rows(outs[0] / "metrics.csv"), rows(outs[1] / "metrics.csv")
         common = sorted(set(a[0]) & set(b[0]))
         same_metrics = [{k: r[k] for k in common} for r in a] == [{k: r[k] for k in common} for r in b]
