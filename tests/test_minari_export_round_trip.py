@@ -36,7 +36,12 @@ def test_round_trip_through_minari(tmp_path: Path) -> None:
     # The dataset describes itself: author, description, benchmark version, and each
     # episode's outcome on its last step's info.
     meta = opened.storage.metadata
-    assert meta["author"] and "kick plate" in meta["description"] and meta["benchmark_version"] == "v2"
+    assert meta["author"] and "kick plate" in meta["description"] and meta["benchmark_version"] == "v3"
+    # Its env spec is the set's own version's, so Minari's recovered env plays by its rules.
+    assert opened.spec.env_spec.id == "qcsac/OversteerAvoidance-v3"
+    assert opened.spec.env_spec.kwargs["benchmark"] == "v3"
+    v2 = to_minari(generate(2, seed=4, benchmark="v2"), tmp_path / "set-v2")
+    assert minari.MinariDataset(v2 / "data").storage.metadata["benchmark_version"] == "v2"
     labels = meta["outcome_labels"]
     for k, episode in enumerate(opened.iterate_episodes()):
         codes = np.asarray(episode.infos["outcome"])
