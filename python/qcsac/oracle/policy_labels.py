@@ -56,6 +56,7 @@ def policy_successes(
     threads: int | None = None,
     *,
     benchmark: str,
+    rescore: bool = False,
 ) -> list[Label]:
     """Labels of the scenarios that ``labels`` has as not found and a run's committed score
     has as a success: each run's policy (``load(run)``) is played on evaluate's whole batch,
@@ -65,9 +66,9 @@ def policy_successes(
     found: dict[int, Label] = {}
     commit = _commit()
     for path in runs:
-        score_path = path / score_file_name(seed, episodes)
+        score_path = path / score_file_name(seed, episodes, benchmark if rescore else None)
         if not score_path.is_file() or not (path / POLICY).is_file():
-            raise ValueError(f"{path}: no {score_file_name(seed, episodes)} and {POLICY} to take successes from")
+            raise ValueError(f"{path}: no {score_path.name} and {POLICY} to take successes from")
         score = json.loads(score_path.read_text())
         if score.get("benchmark", UNNAMED_BENCHMARK) != benchmark:
             raise ValueError(f"{score_path}: a score on benchmark {score.get('benchmark')}, not {benchmark}")

@@ -70,22 +70,27 @@ def relabel(runs: list[RunRecord], episodes: int, seed: int, rescore: str | None
             )
 
 
-def prove_labels(runs: list[RunRecord], episodes: int, seed: int, folder: Path, threads: int | None) -> Path:
+def prove_labels(
+    runs: list[RunRecord], episodes: int, seed: int, folder: Path, threads: int | None, rescore: str | None = None
+) -> Path:
     """Writes into ``folder`` the policy labels of these runs' successes in scenarios the
-    search found no way through (``qcsac.oracle.policy_labels``); returns the file."""
+    search found no way through (``qcsac.oracle.policy_labels``), on the runs' version or
+    from their re-scores on ``rescore``; returns the file."""
     from qcsac.oracle.labels import find_search_labels, policy_labels_path
     from qcsac.oracle.policy_labels import policy_successes, save_policy_labels
     from qcsac.policy import load_policy
 
     if any(r.settings.get("config") for r in runs):
         raise UsageError("--policy-labels takes runs of the default simulator config only")
-    benchmark = one_benchmark(runs)
+    benchmark = one_benchmark(runs, rescore)
     found = find_search_labels(seed, episodes, benchmark=benchmark)
     if found is None:
         raise UsageError(f"no oracle labels of {episodes} test scenarios of seed {seed}: python -m qcsac.oracle first")
     labels, path = found
     scored = [r.path for r in runs if r.test is not None]
-    extra = policy_successes(labels, scored, load_policy, episodes, seed, threads, benchmark=benchmark)
+    extra = policy_successes(
+        labels, scored, load_policy, episodes, seed, threads, benchmark=benchmark, rescore=rescore is not None
+    )
     out = folder / policy_labels_path(path).name
     save_policy_labels(out, labels, extra)
     for label in extra:
@@ -261,7 +266,8 @@ def _main(argv: list[str] | None = None) -> int:
                 evaluate_run(r, episodes, args.eval_seed, args.threads, args.rescore)
         runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
     if args.policy_labels is not None:
-        print(f"policy labels: {prove_labels(runs, episodes, args.eval_seed, args.policy_labels, args.threads)}")
+        written = prove_labels(runs, episodes, args.eval_seed, args.policy_labels, args.threads, args.rescore)
+        print(f"policy labels: {written}")
     if args.relabel:
         relabel(runs, episodes, args.eval_seed, args.rescore)
         runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
