@@ -120,7 +120,8 @@ def _ours(mu: float, speed: float, **extra: dict[str, Any]) -> BatchSim:
     }
     for key, value in extra.items():
         config.setdefault(key, {}).update(value)
-    return BatchSim(1, seed=0, config=config, threads=1)
+    # v2: no grip window, so a long run past no obstacles goes on (the rules are not the physics here).
+    return BatchSim(1, seed=0, config=config, threads=1, benchmark="v2")
 
 
 def _step(sim: BatchSim, pedal: float, rate: float) -> dict[str, Any]:

@@ -61,23 +61,29 @@ def local_sweep(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, di
 
 
 def test_grid_is_methods_by_ablations_by_seeds_with_ablations_for_qcsac_only(tmp_path: Path) -> None:
-    specs = grid.expand_grid(["qcsac", "sac"], ["full", "none"], [0, 1], {}, tmp_path)
+    v2 = {"benchmark": "v2"}
+    specs = grid.expand_grid(["qcsac", "sac"], ["full", "none"], [0, 1], v2, tmp_path)
     assert [s.name for s in specs] == [
         "qcsac-full-s0", "qcsac-full-s1", "qcsac-none-s0", "qcsac-none-s1", "sac-s0", "sac-s1",
     ]  # fmt: skip
-    assert specs[2].args == {"method": "qcsac", "ablation": "none", "seed": 0}
-    assert specs[4].args == {"method": "sac", "seed": 0}
+    assert specs[2].args == {"method": "qcsac", "ablation": "none", "seed": 0, **v2}
+    assert specs[4].args == {"method": "sac", "seed": 0, **v2}
     assert all(s.out == tmp_path / s.name for s in specs)
+    # v2 runs keep the names they had before versions were named; a v3 run, the default,
+    # never takes one of them.
+    v3 = grid.expand_grid(["sac"], ["full"], [0], {}, tmp_path)[0]
+    assert v3.name.startswith("sac-s0-") and v3.name == grid.run_name({"method": "sac", "benchmark": "v3"})
 
 
 def test_other_settings_add_a_digest_that_ignores_resumable_ones(tmp_path: Path) -> None:
-    plain = grid.expand_grid(["sac"], ["full"], [0], {"episodes": 20, "eval_every": 5}, tmp_path)[0]
-    wide = grid.expand_grid(["sac"], ["full"], [0], {"hidden": 32}, tmp_path)[0]
-    wider = grid.expand_grid(["sac"], ["full"], [0], {"hidden": 64, "episodes": 9}, tmp_path)[0]
+    v2 = {"benchmark": "v2"}
+    plain = grid.expand_grid(["sac"], ["full"], [0], {"episodes": 20, "eval_every": 5, **v2}, tmp_path)[0]
+    wide = grid.expand_grid(["sac"], ["full"], [0], {"hidden": 32, **v2}, tmp_path)[0]
+    wider = grid.expand_grid(["sac"], ["full"], [0], {"hidden": 64, "episodes": 9, **v2}, tmp_path)[0]
     assert plain.name == "sac-s0", "episodes and eval_every may change on resume, so they keep the run's name"
     assert wide.name.startswith("sac-s0-") and len(wide.name) == len("sac-s0-") + 6
     assert wide.name != wider.name
-    assert wide.name == grid.run_name({"hidden": 32, "seed": 0, "method": "sac"}), "the digest ignores key order"
+    assert wide.name == grid.run_name({"hidden": 32, "seed": 0, "method": "sac", **v2}), "the digest ignores key order"
 
 
 EVERY_SETTING: dict[str, Any] = {
@@ -88,6 +94,7 @@ EVERY_SETTING: dict[str, Any] = {
     "bc_action_clip": 0.99, "fer_scale": 0.25, "demos": "d.npz", "demo_capacity": 10, "eval_every": 5,
     "eval_episodes": 3, "checkpoint_every": 4, "status_every": 2, "config": {"road": {"friction": 1.0}},
     "log_std_bound": "clip", "update_path": "eager", "demo_term_scale": 2.0, "grad_norms": True,
+    "benchmark": "v2",
 }  # fmt: skip
 """A value other than the default for every setting (the method apart: an ablation is QC-SAC's;
 the update path apart: the fast paths compute in fp32, and the precision here is bf16)."""
@@ -113,7 +120,7 @@ def test_the_committed_study_keeps_its_run_names_and_settings() -> None:
     # and the train command it starts for each gives the settings that run recorded.
     study = ROOT / "results" / "study-v2"
     extra = grid.parse_assignments(
-        ["hidden=128", "precision=fp32", "episodes=3000", "eval_every=50", "eval_episodes=100"]
+        ["benchmark=v2", "hidden=128", "precision=fp32", "episodes=3000", "eval_every=50", "eval_episodes=100"]
     )
     specs = {s.name: s for s in grid.read_file(study / "runs.json", extra, study / "runs")}
     committed = sorted(p.name for p in (study / "runs").iterdir() if (p / "config.json").exists())
@@ -138,9 +145,9 @@ def test_json_and_toml_files_list_argument_sets_and_set_overrides_them(tmp_path:
         '[[run]]\nmethod = "qcsac"\nablation = "none"\nname = "mine"\n'
     )
     for name in ("runs.json", "runs.toml"):
-        specs = grid.read_file(tmp_path / name, {"episodes": 7}, tmp_path / "root")
+        specs = grid.read_file(tmp_path / name, {"episodes": 7, "benchmark": "v2"}, tmp_path / "root")
         assert [s.name for s in specs] == ["sac-s0", "mine"]
-        assert specs[0].args == {"method": "sac", "seed": 0, "episodes": 7}
+        assert specs[0].args == {"method": "sac", "seed": 0, "episodes": 7, "benchmark": "v2"}
         assert specs[1].target_episodes == 7
 
 
@@ -157,7 +164,7 @@ def test_json_and_toml_files_list_argument_sets_and_set_overrides_them(tmp_path:
         (["--methods", "dqn"], ["invalid choice"]),
         (["--address", "auto"], ["--backend ray"]),
         (["--file", "{tmp}/runs.json", "--seeds", "1"], ["--file"]),
-        (["--file", "{tmp}/dup.json"], ["'sac-s0' is also #1"]),
+        (["--file", "{tmp}/dup.json", "--set", "benchmark=v2"], ["'sac-s0' is also #1"]),
         (["--file", "{tmp}/typed.json"], ["hidden = 32.0", "wrong type"]),
         (["--file", "{tmp}/bad.json"], ["not JSON"]),
         (["--file", "{tmp}/missing.json"], ["missing.json"]),
@@ -183,9 +190,11 @@ def test_mistakes_are_one_line_and_run_nothing(
 
 
 def test_dry_run_lists_states_and_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert sweep_main(["--root", str(tmp_path), "--methods", "sac", "--seeds", "4", "--dry-run"]) == 0
+    v2 = ["--set", "benchmark=v2"]
+    assert sweep_main(["--root", str(tmp_path), "--methods", "sac", "--seeds", "4", "--dry-run", *v2]) == 0
     line = capsys.readouterr().out.strip()
     assert line.startswith("sac-s4  new  ") and f"--out {tmp_path / 'sac-s4'} --force" in line
+    assert "--benchmark v2" in line
     assert not (tmp_path / "sac-s4").exists()
 
 

@@ -25,6 +25,7 @@ from qcsac._cli import UsageError
 from qcsac.learn import flags
 from qcsac.learn.flags import DEFAULTS, FIELDS
 from qcsac.learn.settings import RESUMABLE, TrainSettings
+from qcsac.sim import UNNAMED_BENCHMARK
 
 IDENTITY = ("method", "ablation", "seed")
 """Settings spelled out in a run's name; the digest covers the others."""
@@ -93,11 +94,18 @@ def validate(args: Mapping[str, Any], where: str) -> None:
 
 
 def run_name(args: Mapping[str, Any]) -> str:
-    """``qcsac-full-s0``, ``sac-s3``, or with other settings ``qcsac-full-s0-1a2b3c``."""
+    """``qcsac-full-s0``, ``sac-s3``, or with other settings ``qcsac-full-s0-1a2b3c``.
+
+    The benchmark version is in the digest, given or not, except v2: folders named before
+    versions existed are v2 runs, so a v2 run keeps the name it always had and a run of any
+    other version never takes one of theirs."""
     method = args.get("method", DEFAULTS.method)
     seed = args.get("seed", DEFAULTS.seed)
     name = f"{method}-{args.get('ablation', DEFAULTS.ablation)}-s{seed}" if method == "qcsac" else f"{method}-s{seed}"
-    rest = {k: v for k, v in args.items() if k not in IDENTITY and k not in RESUMABLE}
+    rest = {k: v for k, v in args.items() if k not in IDENTITY and k not in RESUMABLE and k != "benchmark"}
+    benchmark = args.get("benchmark", DEFAULTS.benchmark)
+    if benchmark != UNNAMED_BENCHMARK:
+        rest["benchmark"] = benchmark
     if rest:
         text = json.dumps(rest, sort_keys=True, separators=(",", ":"))
         name += "-" + hashlib.sha256(text.encode()).hexdigest()[:6]
