@@ -103,3 +103,25 @@ def test_rescoring_a_committed_v2_study_policy_on_v2_is_unchanged() -> None:
     here = {k: v for k, v in capability().items() if k in ("cpu", "torch_cpu_capability")}
     if here == committed["scored_on"]:
         assert again["episode_returns"] == committed["episode_returns"][:100]
+
+
+def test_v3s_labels_ship_with_the_package_and_replay_on_v3(tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """v3's oracle labels of the default test set: the search's 417 and the policy label of
+    test scenario 103 (qcsac-full-s4's success there, within the window), 418 in all; a sample
+    of their actions replays to success on v3, bit for bit."""
+    from qcsac.oracle.labels import PACKAGED_DIR, find_search_labels, replay
+
+    monkeypatch.setenv("QCSAC_CACHE", str(tmp_path))  # an empty cache: the package's files alone
+    found = find_labels(0, 500, benchmark="v3")
+    assert found is not None and found[1].parent == PACKAGED_DIR
+    labels, _ = found
+    assert labels.summary()["avoidable"] == 418 and labels.summary()["by_method"]["policy"] == 1
+    proved = labels.labels[103]
+    assert proved.method == "policy" and proved.source is not None and "qcsac-full-s4" in proved.source["run"]
+    search, v2 = find_search_labels(0, 500, benchmark="v3"), find_search_labels(0, 500, benchmark="v2")
+    assert search is not None and v2 is not None and search[0].config_digest != v2[0].config_digest
+    assert search[0].summary()["avoidable"] == v2[0].summary()["avoidable"] == 417
+    sample = [*[label for label in labels.labels if label.avoidable][::40], proved]
+    outcome, steps, _ = replay(sample, threads=1, benchmark="v3")
+    assert (outcome == 1).all()
+    assert steps.tolist() == [len(x.actions) for x in sample if x.actions is not None]
