@@ -224,3 +224,11 @@ def test_settings_that_cannot_apply_are_refused_in_one_line(
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     assert all(w in err for w in words), err
     assert not out.exists()
+
+
+def test_update_path_auto_takes_eager_for_what_only_eager_computes() -> None:
+    from qcsac.learn import update_check
+
+    for extra in ({"grad_norms": True}, {"demo_term_scale": 2.0}):
+        check = update_check.measure(TrainSettings(method="qcsac", hidden=16, **extra))
+        assert check["chose"] == "eager" and "eager path alone" in check["reason"]
