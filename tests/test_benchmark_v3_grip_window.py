@@ -125,3 +125,28 @@ def test_v3s_labels_ship_with_the_package_and_replay_on_v3(tmp_path: Any, monkey
     outcome, steps, _ = replay(sample, threads=1, benchmark="v3")
     assert (outcome == 1).all()
     assert steps.tolist() == [len(x.actions) for x in sample if x.actions is not None]
+
+
+def test_a_run_refuses_demonstrations_of_another_version(tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:
+    from qcsac.demos import generate, save
+    from qcsac.train import main as train_main
+
+    demos = save(tmp_path / "v3.npz", generate(3, seed=0, benchmark="v3"))
+    out = tmp_path / "run"
+    assert train_main(["--benchmark", "v2", "--demos", str(demos), "--episodes", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "demonstrations of benchmark v3; this run trains on v2" in err, err
+    assert not out.exists()
+
+
+def test_an_id_makes_its_own_version_alone() -> None:
+    for env_id in ENV_IDS:
+        version = env_id.rsplit("-", 1)[1]
+        env = gym.make(env_id, benchmark=version)  # naming the id's own version is fine
+        assert env.unwrapped.benchmark == version  # type: ignore[attr-defined]
+        env.close()
+    with pytest.raises(ValueError, match="qcsac/OversteerAvoidance-v2 is benchmark v2; for v3, make"):
+        gym.make("qcsac/OversteerAvoidance-v2", benchmark="v3")
+    envs = gym.make_vec("qcsac/OversteerAvoidance-v2", num_envs=2, vectorization_mode="vector_entry_point")
+    assert envs.unwrapped.benchmark == "v2"  # type: ignore[attr-defined]
+    envs.close()

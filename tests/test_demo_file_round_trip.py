@@ -105,7 +105,10 @@ def rewrite(path: Path, drop: str | None = None, **replace: np.ndarray) -> None:
         ({"observations": np.zeros((11, OBS), dtype=np.float32)}, "summing to the 11 steps"),
         ({"episode_starts": np.array([0, 4, 8])}, "episode 1 starts at 4, expected 5"),
         ({"episode_lengths": np.array([5, 3, 5])}, "episode_lengths"),
-        ({"episode_outcomes": np.array(["spin", "success", "crash"])}, "unknown outcomes"),
+        ({"episode_outcomes": np.array(["spin", "success", "crash"])}, r"outcomes \['crash'\] that benchmark"),
+        # A v2 set (it names no version) cannot hold v3's no_grip; a version it cannot be is refused.
+        ({"episode_outcomes": np.array(["spin", "success", "no_grip"])}, r"\['no_grip'\] that benchmark v2 has not"),
+        ({"settings": np.array('{"benchmark": "v9"}')}, "benchmark must be one of v2, v3"),
         ({"episode_outcomes": np.array(["spin", "timeout", "success"])}, "disagrees with its truncated flag"),
         ({"episode_returns": np.array([1.0, 2.0, 3.0])}, "its rewards sum to"),
         ({"terminated": np.zeros(12, dtype=bool)}, "exactly on each episode's last step"),

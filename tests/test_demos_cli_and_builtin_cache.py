@@ -62,3 +62,17 @@ def test_cache_dir_defaults_to_the_checkout(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.delenv(_cache.CACHE_ENV, raising=False)
     assert _cache.cache_dir().parts[-2:] == ("data", "cache") or _cache.cache_dir().name == "qcsac"
     assert os.path.isabs(_cache.cache_dir())
+
+
+def test_v2s_built_in_set_is_the_one_the_study_trained_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Made afresh, v2's built-in set is byte for byte the file whose digest every v2 study
+    # run recorded: a v2 record leaves its version unsaid, as before versions were named.
+    import json
+
+    from qcsac._io import file_digest
+
+    monkeypatch.setenv(_cache.CACHE_ENV, str(tmp_path))
+    config = Path(__file__).resolve().parents[1] / "results/study-v2/runs/qcsac-full-s0-5a8727/config.json"
+    recorded = json.loads(config.read_text())["digests"]["demo_set_sha256"]
+    assert file_digest(builtin.builtin_path("v2")) == recorded
+    assert "benchmark" not in load(builtin.builtin_path("v2")).settings

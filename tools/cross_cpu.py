@@ -41,16 +41,20 @@ SCORE_FILE = "test-eval-s0-n500.json"
 
 
 def play(run: Path, out: Path, episodes: int) -> None:
-    """Child: the first episode of each test env, with every step's actions and the car's x."""
+    """Child: the first episode of each test env, with every step's actions and the car's x, on
+    the benchmark version of the committed score it is compared with."""
+    import json
+
     import torch
 
     from qcsac.policy import load_policy
     from qcsac.scoring import evaluation_batch, test_sim_seed
-    from qcsac.sim import FirstEpisodes
+    from qcsac.sim import FirstEpisodes, recorded_benchmark
 
     torch.set_num_threads(1)
     policy = load_policy(run)
-    sim, obs = evaluation_batch(episodes, test_sim_seed(0), threads=1)
+    benchmark = recorded_benchmark(json.loads((run / SCORE_FILE).read_text()))
+    sim, obs = evaluation_batch(episodes, test_sim_seed(0), threads=1, benchmark=benchmark)
     last_obstacle_x = np.array([sim.scene(k)["obstacles"][:, 2].max() for k in range(episodes)])
     played = FirstEpisodes(sim, obs, lambda o, _: policy(o))
     actions, xs = [], []

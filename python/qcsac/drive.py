@@ -42,7 +42,7 @@ except ImportError:  # without pygame, main() and run() name the extra that brin
 from qcsac.demos.dataset import DemoDataset, Episode
 from qcsac.demos.generate import versions
 from qcsac.demos.storage import load, save
-from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, BatchSim
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, BatchSim, benchmark_entry
 from qcsac.topdown import RENDER_FPS, draw_scene
 
 PROG = "python -m qcsac.drive"
@@ -127,7 +127,7 @@ class _Recorder:
             return DemoDataset(**{**_fields(existing), "settings": settings})
         settings = {
             "source": "human",
-            "benchmark": self.sim.benchmark,
+            **benchmark_entry(self.sim.benchmark),
             "config_overrides": config or {},
             "config": self.config,
             "sessions": [session],

@@ -22,7 +22,7 @@ import numpy as np
 from qcsac._io import warn
 from qcsac.extras import require
 from qcsac.run_folder import CHECKPOINT, policy_path
-from qcsac.sim import UNNAMED_BENCHMARK, BatchSim, check_benchmark
+from qcsac.sim import BatchSim, check_benchmark, recorded_benchmark
 
 if TYPE_CHECKING:
     from qcsac.learn.networks import Actor
@@ -73,19 +73,20 @@ SB3_SUMMARY = "summary.json"
 
 def trained_benchmark(path: str | Path) -> str | None:
     """The benchmark version the policy at ``path`` was trained on, as its files record it:
-    a qcsac policy's settings, or the summary ``qcsac.bench.sb3_sac`` writes beside its model
-    zip (either names v2 by omission when written before versions were named); None where
-    nothing records it (another SB3 zip)."""
+    a qcsac policy's settings (which name v2 by omission when written before versions were
+    named), or the summary ``qcsac.bench.sb3_sac`` writes beside its model zip, where it names
+    one; None where nothing records it (another SB3 zip)."""
     p = Path(path)
     if p.is_file() and is_sb3_zip(p):
         summary = p.with_name(SB3_SUMMARY)
         if not summary.is_file():
             return None
-        return check_benchmark(json.loads(summary.read_text()).get("benchmark", UNNAMED_BENCHMARK))
+        recorded = json.loads(summary.read_text())
+        return recorded_benchmark(recorded) if "benchmark" in recorded else None
     require("torch", "train", "Loading a qcsac policy")
     from qcsac.learn import checkpoint
 
-    return check_benchmark(checkpoint.load(policy_file(p))["settings"].get("benchmark", UNNAMED_BENCHMARK))
+    return recorded_benchmark(checkpoint.load(policy_file(p))["settings"])
 
 
 def scoring_benchmark(path: str | Path, asked: str | None) -> str:

@@ -60,7 +60,7 @@ def evaluation_batch(
     config: dict[str, Any] | None = None,
     threads: int | None = None,
     *,
-    benchmark: str = DEFAULT_BENCHMARK,
+    benchmark: str,
 ) -> tuple[BatchSim, NDArray[np.float32]]:
     """A batch of version ``benchmark`` whose env k is about to play test episode k of ``sim_seed``,
     and its observations (``threads``: the simulator's, None for all cores; results do not
@@ -72,8 +72,9 @@ def evaluation_batch(
 def evaluation_scenarios(
     episodes: int, seed: int, config: dict[str, Any] | None = None, threads: int | None = None
 ) -> list[dict[str, Any]]:
-    """The scenarios of ``qcsac.evaluate``'s test episodes 0 … episodes − 1 of seed ``seed``."""
-    return evaluation_batch(episodes, test_sim_seed(seed), config, threads)[0].scenarios()
+    """The scenarios of ``qcsac.evaluate``'s test episodes 0 … episodes − 1 of seed ``seed`` (the
+    same under every version)."""
+    return evaluation_batch(episodes, test_sim_seed(seed), config, threads, benchmark=DEFAULT_BENCHMARK)[0].scenarios()
 
 
 def play_episodes(

@@ -51,11 +51,13 @@ __all__ = [
     "Outcome",
     "Policy",
     "Rules",
+    "benchmark_entry",
     "check_benchmark",
     "config_digest",
     "default_config",
     "episode_steps",
     "full_config",
+    "recorded_benchmark",
     "rules",
 ]
 
@@ -180,6 +182,19 @@ def check_benchmark(benchmark: object) -> str:
     if benchmark not in BENCHMARKS:
         raise ValueError(f"benchmark must be one of {', '.join(BENCHMARKS)}, got {benchmark!r}")
     return str(benchmark)
+
+
+def recorded_benchmark(record: Mapping[str, Any]) -> str:
+    """The version a record (settings, a score, a dataset's provenance) was made under: its
+    ``benchmark`` entry, checked, or v2 where it has none (:data:`UNNAMED_BENCHMARK`)."""
+    return check_benchmark(record.get("benchmark", UNNAMED_BENCHMARK))
+
+
+def benchmark_entry(benchmark: str) -> dict[str, str]:
+    """What a record writes of its version: ``{"benchmark": ...}``, or nothing for v2, which
+    records leave unsaid, so that a v2 record made now is the one made before versions were
+    named, byte for byte (a demonstration set's file digest, a sweep's run name)."""
+    return {} if check_benchmark(benchmark) == UNNAMED_BENCHMARK else {"benchmark": benchmark}
 
 
 @dataclass(frozen=True)

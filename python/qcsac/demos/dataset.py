@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.sim import ACTION_SIZE, ENDING_LABELS, OBSERVATION_SIZE, UNNAMED_BENCHMARK, Outcome, rules
+from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE, Outcome, recorded_benchmark, rules
 
 _TRUNCATED_OUTCOME = Outcome.TIMEOUT.label
 
@@ -77,7 +77,7 @@ class DemoDataset:
     @property
     def benchmark(self) -> str:
         """The benchmark version the episodes were recorded under (a set that names none is v2's)."""
-        return str(self.settings.get("benchmark", UNNAMED_BENCHMARK))
+        return recorded_benchmark(self.settings)
 
     @property
     def num_steps(self) -> int:
@@ -193,9 +193,13 @@ def from_episodes(
 
 
 def concat(datasets: list[DemoDataset], settings: dict[str, Any] | None = None) -> DemoDataset:
-    """The episodes of ``datasets`` end to end; ``settings`` defaults to the first one's."""
+    """The episodes of ``datasets`` end to end; ``settings`` defaults to the first one's. The
+    episodes of two benchmark versions are never one set."""
     if not datasets:
         raise ValueError("concat needs at least one dataset")
+    versions = sorted({d.benchmark for d in datasets} | ({recorded_benchmark(settings)} if settings else set()))
+    if len(versions) > 1:
+        raise ValueError(f"demonstrations of benchmarks {', '.join(versions)} are never one set")
     lengths = np.concatenate([d.episode_lengths for d in datasets])
 
     def joined(name: str) -> NDArray[Any]:
@@ -303,9 +307,16 @@ def _check_episode_index(data: DemoDataset) -> None:
         )
     if int(lengths.sum()) != data.num_steps:
         raise DemoFormatError(f"episode_lengths sum to {int(lengths.sum())}, but there are {data.num_steps} steps")
-    unknown = sorted(set(data.episode_outcomes.tolist()) - set(ENDING_LABELS))
+    try:
+        endings = rules(data.benchmark).ending_labels
+    except ValueError as err:
+        raise DemoFormatError(f"settings: {err}") from None
+    unknown = sorted(set(data.episode_outcomes.tolist()) - set(endings))
     if unknown:
-        raise DemoFormatError(f"episode_outcomes holds unknown outcomes {unknown}; expected any of {ENDING_LABELS}")
+        raise DemoFormatError(
+            f"episode_outcomes holds outcomes {unknown} that benchmark {data.benchmark} has not; "
+            f"expected any of {endings}"
+        )
 
 
 def _check_transitions(data: DemoDataset) -> None:

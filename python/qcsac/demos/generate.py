@@ -19,7 +19,7 @@ from qcsac._version import __version__
 from qcsac.demos.dataset import DemoDataset, Episode, from_episodes
 from qcsac.demos.demonstrator import Demonstrator, draw_episode
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, Act, BatchSim, FirstEpisodes
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, Act, BatchSim, FirstEpisodes, benchmark_entry
 
 
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
@@ -60,7 +60,7 @@ def generate(
         recorded += _run_wave(wave, draws, settings, config, threads, benchmark)
     provenance = {
         "source": "demonstrator",
-        "benchmark": benchmark,
+        **benchmark_entry(benchmark),
         "seed": seed,
         "episodes": episodes,
         "demonstrator": settings.to_dict(),

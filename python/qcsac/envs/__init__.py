@@ -14,16 +14,22 @@ and refuses any other number. A ``config`` that changes ``termination.timeout`` 
 The id's version is the benchmark's (``qcsac.sim.BENCHMARKS``), as gymnasium's
 convention asks: a new version whenever results stop being comparable. ``-v2`` is the
 paper's rule (Table I, Fig. 7); ``-v3`` adds the grip window and is the one for new work
-(:data:`ENV_ID`). Each id fixes its version: the envs take it as ``benchmark``, which
-``gymnasium.make`` passes for the id. ``-v0`` (which served benchmark v1) is gone, so
+(:data:`ENV_ID`). Each id fixes its version: its entry points make the env of that
+version, and a ``benchmark=`` that names another is refused (the id would then misname
+the env). ``-v0`` (which served benchmark v1) is gone, so
 gymnasium names the current ids when asked for it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 import gymnasium as gym
 
 from qcsac.sim import BENCHMARKS, DEFAULT_BENCHMARK, episode_steps
+
+E = TypeVar("E")
 
 
 def env_id(benchmark: str) -> str:
@@ -37,6 +43,18 @@ ENV_IDS: tuple[str, ...] = tuple(env_id(b) for b in BENCHMARKS)
 """Every registered id, oldest version first."""
 
 
+def of_version(env: Callable[..., E], benchmark: str) -> Callable[..., E]:
+    """An entry point that makes ``env`` of version ``benchmark`` alone."""
+
+    def make(**kwargs: Any) -> E:
+        asked = kwargs.pop("benchmark", benchmark)
+        if asked != benchmark:
+            raise ValueError(f"{env_id(benchmark)} is benchmark {benchmark}; for {asked}, make {env_id(asked)}")
+        return env(benchmark=benchmark, **kwargs)
+
+    return make
+
+
 def register_envs() -> None:
     """Registers the env ids once (a second call is a no-op)."""
     for benchmark, id_ in zip(BENCHMARKS, ENV_IDS):
@@ -44,8 +62,8 @@ def register_envs() -> None:
             continue
         gym.register(
             id=id_,
-            entry_point="qcsac.envs.single:OversteerAvoidanceEnv",
-            vector_entry_point="qcsac.envs.vector:OversteerAvoidanceVectorEnv",
+            entry_point=f"qcsac.envs.single:make_{benchmark}",
+            vector_entry_point=f"qcsac.envs.vector:make_{benchmark}",
             max_episode_steps=episode_steps(),
             disable_env_checker=False,
             kwargs={"benchmark": benchmark},

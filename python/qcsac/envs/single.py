@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac.envs import of_version
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
@@ -166,3 +167,9 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
         self.__dict__.update(state)
         self._sim = BatchSim(1, seed=seed, config=self._config, threads=1, benchmark=self.benchmark)
         self._sim.load_state(saved)
+
+
+make_v2 = of_version(OversteerAvoidanceEnv, "v2")
+"""The entry point of ``qcsac/OversteerAvoidance-v2``."""
+make_v3 = of_version(OversteerAvoidanceEnv, "v3")
+"""The entry point of ``qcsac/OversteerAvoidance-v3``."""

@@ -30,6 +30,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from qcsac.envs import of_version
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
 from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome, episode_steps
@@ -199,3 +200,9 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
         self.__dict__.update(state)
         self._sim = BatchSim(num_envs, seed=seed, config=self._config, threads=threads, benchmark=self.benchmark)
         self._sim.load_state(saved)
+
+
+make_v2 = of_version(OversteerAvoidanceVectorEnv, "v2")
+"""The vector entry point of ``qcsac/OversteerAvoidance-v2``."""
+make_v3 = of_version(OversteerAvoidanceVectorEnv, "v3")
+"""The vector entry point of ``qcsac/OversteerAvoidance-v3``."""

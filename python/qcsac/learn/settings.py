@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from qcsac.run_folder import RunFolderError
-from qcsac.sim import DEFAULT_BENCHMARK, UNNAMED_BENCHMARK, check_benchmark
+from qcsac.sim import DEFAULT_BENCHMARK, check_benchmark, recorded_benchmark
 
 METHODS = ("qcsac", "sac", "bcsac", "bc")
 """Learners: QC-SAC, SAC (no demonstrations), BC-SAC (SAC + λ·log π(a_E|s_E)), BC."""
@@ -270,7 +270,7 @@ class TrainSettings:
     def from_dict(cls, data: dict[str, Any]) -> TrainSettings:
         """Inverse of :meth:`to_dict`; a run saved before versions were named is v2's."""
         fields = {f.name for f in dataclasses.fields(cls)}
-        return cls(**{"benchmark": UNNAMED_BENCHMARK} | {k: v for k, v in data.items() if k in fields})
+        return cls(**{k: v for k, v in data.items() if k in fields} | {"benchmark": recorded_benchmark(data)})
 
 
 RESUMABLE = ("episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every")

@@ -76,6 +76,11 @@ def load_demo_set(settings: TrainSettings, observation_size: int, action_size: i
 
     path = Path(settings.demos) if settings.demos else demos.builtin_path(settings.benchmark)
     data = demos.load(path)
+    if data.benchmark != settings.benchmark:
+        raise ValueError(
+            f"{path}: demonstrations of benchmark {data.benchmark}; this run trains on {settings.benchmark} "
+            f"(record them on it: python -m qcsac.demos --benchmark {settings.benchmark})"
+        )
     if data.observations.shape[1] != observation_size:
         raise ValueError(
             f"{path}: observations have {data.observations.shape[1]} entries, the env has {observation_size}"

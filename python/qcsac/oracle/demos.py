@@ -31,7 +31,7 @@ from qcsac.demos.generate import record_first_episodes, versions
 from qcsac.demos.storage import target_problem, written
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import Label, Progress, budget, label_scenarios, stderr_progress
-from qcsac.sim import DEFAULT_BENCHMARK, Act, BatchSim, Outcome, full_config
+from qcsac.sim import DEFAULT_BENCHMARK, Act, BatchSim, Outcome, benchmark_entry, full_config
 
 PROG = "python -m qcsac.oracle.demos"
 CHUNK = 64
@@ -93,7 +93,7 @@ def oracle_demos(
     last = found[-1][0]
     provenance = {
         "source": "oracle",
-        "benchmark": benchmark,
+        **benchmark_entry(benchmark),
         "seed": seed,
         "episodes": episodes,
         "scenario_indices": [index for index, _ in found],

@@ -32,7 +32,7 @@ from qcsac.oracle.labels import (
 )
 from qcsac.run_folder import POLICY, score_file_name
 from qcsac.scoring import evaluation_batch, test_sim_seed
-from qcsac.sim import UNNAMED_BENCHMARK, Act, FirstEpisodes, Outcome, Policy
+from qcsac.sim import Act, FirstEpisodes, Outcome, Policy, recorded_benchmark
 
 
 def _commit() -> str | None:
@@ -70,7 +70,7 @@ def policy_successes(
         if not score_path.is_file() or not (path / POLICY).is_file():
             raise ValueError(f"{path}: no {score_path.name} and {POLICY} to take successes from")
         score = json.loads(score_path.read_text())
-        if score.get("benchmark", UNNAMED_BENCHMARK) != benchmark:
+        if recorded_benchmark(score) != benchmark:
             raise ValueError(f"{score_path}: a score on benchmark {score.get('benchmark')}, not {benchmark}")
         digest = file_digest(path / POLICY)
         if score.get("policy_sha256") not in (None, digest):

@@ -19,7 +19,7 @@ from qcsac.run_folder import (
     score_file_name,
 )
 from qcsac.scoring import TEST_EPISODES
-from qcsac.sim import UNNAMED_BENCHMARK
+from qcsac.sim import recorded_benchmark
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ class RunRecord:
     @property
     def benchmark(self) -> str:
         """The benchmark version the run trained on (a run made before versions were named is v2's)."""
-        return str(self.settings.get("benchmark", UNNAMED_BENCHMARK))
+        return recorded_benchmark(self.settings)
 
     @property
     def finished(self) -> bool:
