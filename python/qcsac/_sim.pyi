@@ -124,8 +124,9 @@ class BatchSim:
     def snapshot(self) -> BatchSnapshot:
         """An exact copy of the state: restoring it and stepping on repeats the results."""
     def restore(self, snapshot: BatchSnapshot) -> None:
-        """Returns to ``snapshot``, taken from a batch of the same size and settings."""
+        """Returns to ``snapshot``, taken from a batch of the same size, settings and benchmark version."""
     def save_state(self) -> str:
         """The whole dynamic state as JSON text, for checkpoints that must resume exactly."""
     def load_state(self, text: str) -> None:
-        """Loads a ``save_state`` text from a batch of the same size and settings (ValueError otherwise)."""
+        """Loads a ``save_state`` text from a batch of the same size, settings and benchmark version
+        (ValueError otherwise; a text saved before versions were named is v2's)."""

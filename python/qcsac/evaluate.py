@@ -18,7 +18,7 @@ from typing import Any
 from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
-from qcsac.policy import load_policy, scoring_benchmark
+from qcsac.policy import load_policy, scoring_benchmark, trained_benchmark
 from qcsac.scoring import TEST_EPISODES, evaluation_scenarios, score, test_sim_seed
 from qcsac.sim import Outcome, rules
 
@@ -122,6 +122,9 @@ def _main(argv: list[str] | None = None) -> int:
     summary, outcomes = score(
         policy, args.checkpoint, args.episodes, args.eval_seed, args.config, args.threads, labels, benchmark=benchmark
     )
+    trained = trained_benchmark(args.checkpoint)
+    if trained is not None and trained != benchmark:
+        summary["trained_benchmark"] = trained  # a re-score: the policy learnt another version's rules
     if "oracle" not in summary and not args.no_oracle:
         print(
             f"oracle: no labels of these {args.episodes} scenarios (evaluation seed {args.eval_seed}, benchmark "

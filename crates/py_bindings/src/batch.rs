@@ -316,7 +316,7 @@ impl PyBatchSim {
         Ok(PySnapshot { inner: self.sim.snapshot(), num_envs: self.sim.num_envs() })
     }
 
-    /// Returns to `snapshot`, taken from a batch of the same size and settings.
+    /// Returns to `snapshot`, taken from a batch of the same size, settings and benchmark version.
     fn restore(&mut self, snapshot: &Bound<'_, PySnapshot>) -> PyResult<()> {
         self.ready()?;
         self.sim.restore(&snapshot.get().inner).map_err(value_error)?;
@@ -331,7 +331,7 @@ impl PyBatchSim {
         Ok(self.sim.save_state())
     }
 
-    /// Loads a `save_state` text from a batch of the same size and settings.
+    /// Loads a `save_state` text from a batch of the same size, settings and benchmark version.
     fn load_state(&mut self, text: &str) -> PyResult<()> {
         self.ready()?;
         self.sim.load_state(text).map_err(value_error)?;
@@ -340,11 +340,12 @@ impl PyBatchSim {
 
     fn __repr__(&self) -> String {
         format!(
-            "BatchSim(num_envs={}, seed={}, threads={}, observation_size={})",
+            "BatchSim(num_envs={}, seed={}, threads={}, observation_size={}, benchmark={:?})",
             self.sim.num_envs(),
             self.seed,
             self.threads,
-            self.sim.observation_size()
+            self.sim.observation_size(),
+            self.sim.config().benchmark.name()
         )
     }
 }

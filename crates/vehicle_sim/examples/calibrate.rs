@@ -12,7 +12,7 @@
 use rayon::prelude::*;
 use vehicle_sim::controller::CounterSteer;
 use vehicle_sim::observation::index;
-use vehicle_sim::{Env, Outcome, ScenarioPin, SimConfig};
+use vehicle_sim::{Benchmark, Env, Outcome, ScenarioPin, SimConfig};
 
 /// A driver that reads only the observation.
 type Driver = dyn Fn(&[f32], &SimConfig) -> [f32; 2] + Sync;
@@ -39,7 +39,12 @@ fn brake_after_catch(obs: &[f32], c: &SimConfig) -> [f32; 2] {
     [if caught { -0.54 } else { 0.0 }, steer]
 }
 
-fn run(config: &SimConfig, episodes: usize, driver: Option<&Driver>, no_obstacles: bool) -> [usize; 7] {
+fn run(
+    config: &SimConfig,
+    episodes: usize,
+    driver: Option<&Driver>,
+    no_obstacles: bool,
+) -> [usize; Outcome::ALL.len()] {
     let counts: Vec<Outcome> = (0..episodes)
         .into_par_iter()
         .map(|i| {
@@ -60,7 +65,7 @@ fn run(config: &SimConfig, episodes: usize, driver: Option<&Driver>, no_obstacle
             }
         })
         .collect();
-    let mut table = [0usize; 7];
+    let mut table = [0usize; Outcome::ALL.len()];
     for o in counts {
         table[o as usize] += 1;
     }
@@ -70,7 +75,7 @@ fn run(config: &SimConfig, episodes: usize, driver: Option<&Driver>, no_obstacle
 const COLUMNS: [Outcome; 6] =
     [Outcome::Success, Outcome::Collision, Outcome::Offroad, Outcome::Spin, Outcome::Stalled, Outcome::Timeout];
 
-fn print_row(name: &str, table: &[usize; 7], episodes: usize) {
+fn print_row(name: &str, table: &[usize; Outcome::ALL.len()], episodes: usize) {
     let cells: Vec<String> =
         COLUMNS.iter().map(|&o| format!("{:>7.1}", 100.0 * table[o as usize] as f64 / episodes as f64)).collect();
     println!("| {name:<36} | {} |", cells.join(" | "));
@@ -82,7 +87,8 @@ fn main() {
         args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|v| v.parse::<f64>().ok())
     };
     let episodes = flag("--episodes").map_or(1000, |v| v as usize);
-    let mut config = SimConfig::default();
+    // CALIBRATION.md is benchmark v2's (no grip window: the obstacle-free rows run on).
+    let mut config = SimConfig::of(Benchmark::V2);
     let s = &mut config.scenario;
     for (name, slot) in [
         ("--kick-min", &mut s.kick_impulse_min),

@@ -248,6 +248,13 @@ impl BatchSim {
 
     /// Returns to a snapshot of this batch; stepping on repeats the same results.
     pub fn restore(&mut self, snapshot: &BatchSnapshot) -> Result<()> {
+        if let Some(env) = snapshot.envs.first().filter(|e| e.benchmark() != self.config.benchmark) {
+            return Err(SimError::SnapshotMismatch(format!(
+                "it was taken under benchmark {}, this batch runs {}",
+                env.benchmark().name(),
+                self.config.benchmark.name()
+            )));
+        }
         if snapshot.envs.len() != self.num_envs() {
             return Err(SimError::SnapshotMismatch(format!(
                 "it holds {} envs, this batch has {}",
@@ -331,7 +338,9 @@ fn saved_before_v3() -> Benchmark {
 }
 
 /// Version of the saved-state format.
-const SAVED_FORMAT: u32 = 2;
+const SAVED_FORMAT: u32 = 3;
+/// The format before the version was saved (all of its states are v2's); still read.
+const SAVED_FORMAT_BEFORE_V3: u32 = 2;
 
 impl BatchSim {
     /// The whole dynamic state (every env's car, scenario, episode counters and RNG
@@ -353,7 +362,7 @@ impl BatchSim {
     pub fn load_state(&mut self, text: &str) -> Result<()> {
         let saved: SavedBatch = serde_json::from_str(text)
             .map_err(|e| SimError::SnapshotMismatch(format!("not a saved batch state: {e}")))?;
-        if saved.format != SAVED_FORMAT {
+        if saved.format != SAVED_FORMAT && saved.format != SAVED_FORMAT_BEFORE_V3 {
             return Err(SimError::SnapshotMismatch(format!(
                 "format {} (this build reads {SAVED_FORMAT})",
                 saved.format

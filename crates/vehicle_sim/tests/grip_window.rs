@@ -99,5 +99,12 @@ fn a_saved_state_loads_only_into_a_batch_of_its_version() {
     let message = v3.load_state(&v2.save_state()).unwrap_err().to_string();
     assert!(message.contains("benchmark v2") && message.contains("v3"), "{message}");
     let snapshot = v2.snapshot();
-    assert!(v3.restore(&snapshot).is_err());
+    let message = v3.restore(&snapshot).unwrap_err().to_string();
+    assert!(message.contains("taken under benchmark v2") && message.contains("runs v3"), "{message}");
+    // A state saved before versions were (format 2, no version) is v2's and loads into v2 alone.
+    let old = v2.save_state().replacen("\"format\":3", "\"format\":2", 1).replacen("\"benchmark\":\"v2\",", "", 1);
+    assert!(old.contains("\"format\":2") && !old.contains("benchmark"));
+    let mut again = BatchSim::new(2, 0, SimConfig::of(Benchmark::V2)).unwrap();
+    again.load_state(&old).unwrap();
+    assert!(v3.load_state(&old).is_err());
 }

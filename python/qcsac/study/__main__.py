@@ -27,6 +27,7 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None,
     from qcsac.scoring import score
 
     benchmark = rescore or run_.benchmark
+    trained = {"trained_benchmark": run_.benchmark} if rescore else {}
     out = run_.path / score_file_name(seed, episodes, rescore)
     if out.exists() and "run_episodes" not in json.loads(out.read_text()):
         raise UsageError(f"{out} was not written by qcsac.study; move it away to score {run_.name}")
@@ -41,8 +42,8 @@ def evaluate_run(run_: RunRecord, episodes: int, seed: int, threads: int | None,
     summary, _ = score(load_policy(run_.path), run_.path, episodes, seed, config, threads, labels, benchmark=benchmark)
     # The CPU matters to the returns, not the outcomes (docs/learners.md, reproducibility).
     scored_on = {k: v for k, v in capability().items() if k in ("cpu", "torch_cpu_capability")}
-    write_json(out, summary | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed,
-                               "scored_on": scored_on})  # fmt: skip
+    write_json(out, summary | trained | {"run_episodes": run_.episodes, "policy_sha256": digest, "eval_seed": seed,
+                                         "scored_on": scored_on})  # fmt: skip
 
 
 def relabel(runs: list[RunRecord], episodes: int, seed: int, rescore: str | None = None) -> None:
@@ -99,17 +100,18 @@ def prove_labels(
 
 
 def one_benchmark(runs: list[RunRecord], rescore: str | None = None) -> str:
-    """The one benchmark version these runs are scored on; results of two versions are never
-    pooled, so runs of several are a mistake that names them."""
-    if rescore is not None:
-        return rescore
+    """The one benchmark version these runs are scored on: theirs, or ``rescore``. Results of
+    two versions are never pooled (nor re-scores of runs trained on two), so runs of several
+    are a mistake that names them, and so is a re-score on the runs' own version."""
     versions = sorted({r.benchmark for r in runs})
     if len(versions) > 1:
         raise UsageError(
             f"these runs trained on benchmarks {', '.join(versions)}, whose results are never pooled: "
-            "pick one with --where benchmark=VERSION (or --rescore VERSION)"
+            "pick one with --where benchmark=VERSION"
         )
-    return versions[0]
+    if rescore == versions[0]:
+        raise UsageError(f"--rescore {rescore}: these runs trained on {rescore}; their own scores are on it")
+    return rescore or versions[0]
 
 
 def parse_where(pairs: list[str]) -> dict[str, str]:

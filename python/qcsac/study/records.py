@@ -122,6 +122,9 @@ def load_run(
     steps, wall = cost.get(last, (0, 0.0))
     test_path = path / score_file_name(eval_seed, eval_episodes, rescore)
     test = read_json(test_path) if test_path.exists() else None
+    expected = rescore or recorded_benchmark(settings)
+    if test is not None and recorded_benchmark(test) != expected:
+        raise ValueError(f"{test_path}: a score on benchmark {recorded_benchmark(test)}, not the {expected} it must be")
     if test is not None and (test.get("run_episodes") != last or test.get("policy_sha256") != policy_digest(path)):
         test = None  # scored before the run trained on, or before it was trained again
     return RunRecord(path, settings, curve, last, steps, wall, test, training)

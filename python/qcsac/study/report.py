@@ -35,7 +35,7 @@ import numpy as np
 
 from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
-from qcsac.sim import UNNAMED_BENCHMARK, Outcome, rules
+from qcsac.sim import Outcome, rules
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import (
     MIN_RUNS,
@@ -204,7 +204,8 @@ def markdown(
     rows: list[Row],
     paired: list[dict[str, Any]] | None = None,
     slopes: list[dict[str, Any]] | None = None,
-    failure_labels: tuple[str, ...] = rules(UNNAMED_BENCHMARK).failure_labels,
+    *,
+    failure_labels: tuple[str, ...],
 ) -> str:
     """Table I as Markdown, with its footnotes (``failure_labels``: its version's failure columns)."""
     head = [
@@ -465,19 +466,20 @@ def _interval_panel(ax: Any, present: dict[str, list[RunRecord]], colours: list[
     ax.set_xlim(0, 100)
 
 
-def write_report(runs: list[RunRecord], out: Path, benchmark: str = UNNAMED_BENCHMARK) -> list[Path]:
+def write_report(runs: list[RunRecord], out: Path, benchmark: str) -> list[Path]:
     """Writes table1.md, the figures that have runs, and report.json into ``out``, for runs
     scored on version ``benchmark`` (the paper's Table I and Fig. 7 are v2's)."""
     failure_labels = rules(benchmark).failure_labels
     groups = by_configuration(runs)
     rows = table_rows(groups, failure_labels)
     paired, slopes = paired_tests(groups), late_slopes(groups)
-    written = [write_atomic(out / "table1.md", markdown(rows, paired, slopes, failure_labels))]
+    written = [write_atomic(out / "table1.md", markdown(rows, paired, slopes, failure_labels=failure_labels))]
     for key in FIGURES:
         path = out / f"fig{key}.png"
         if figure(key, groups, path):
             written.append(path)
     summary = {
+        "benchmark": benchmark,
         "configurations": [row.__dict__ for row in rows],
         "improvement": improvements(rows),
         "paired_over_scenarios": paired,
