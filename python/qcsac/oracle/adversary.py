@@ -124,11 +124,18 @@ class Found:
     """That episode's outcome."""
     best_steps: int
     """Its length."""
+    oracle_return: float
+    """The oracle's own success return there: a prompt success, the one the benchmark asks for."""
 
     @property
     def margin(self) -> float:
         """How far success out-earns the best non-success: > 0 where the benchmark holds."""
         return self.success_return - self.best_return
+
+    @property
+    def margin_over_oracle(self) -> float:
+        """How far the oracle's prompt success out-earns the best non-success."""
+        return self.oracle_return - self.best_return
 
 
 def search(
@@ -158,7 +165,7 @@ def search(
     std = np.tile(np.concatenate([[settings.initial_lane_std], spread]), (s, 1))
     elite = max(1, round(settings.elite_fraction * n))
     rng = np.random.default_rng(settings.seed)
-    found = [Found(label.episode, float(r), -math.inf, "", 0) for label, r in zip(labels, oracle_returns)]
+    found = [Found(label.episode, float(r), -math.inf, "", 0, float(r)) for label, r in zip(labels, oracle_returns)]
     for _ in range(settings.iterations):
         theta = mean[:, None, :] + std[:, None, :] * rng.standard_normal((s, n, mean.shape[1]))
         theta[:, 0] = mean  # the mean itself, so a good one is never lost to noise
@@ -205,10 +212,18 @@ def oracle_returns(
     return returns
 
 
+def _spread(x: NDArray[np.float64]) -> dict[str, float]:
+    return {
+        k: float(np.percentile(x, q)) for k, q in (("min", 0), ("q25", 25), ("median", 50), ("q75", 75), ("max", 100))
+    }
+
+
 def summary(found: list[Found]) -> dict[str, Any]:
-    """The margins' distribution and where success is out-earned."""
+    """The margins' distribution and where success is out-earned: by the best success known
+    there (the benchmark's verdict), and by the oracle's prompt one."""
     margins = np.array([f.margin for f in found])
     beaten = [f for f in found if f.margin <= 0]
+    over_oracle = np.array([f.margin_over_oracle for f in found])
     outcomes: dict[str, int] = {}
     for f in found:
         outcomes[f.best_outcome] = outcomes.get(f.best_outcome, 0) + 1
@@ -216,13 +231,9 @@ def summary(found: list[Found]) -> dict[str, Any]:
         "scenarios": len(found),
         "holds": not beaten,
         "out_earned_in": len(beaten),
-        "margin": {
-            "min": float(margins.min()),
-            "q25": float(np.percentile(margins, 25)),
-            "median": float(np.median(margins)),
-            "q75": float(np.percentile(margins, 75)),
-            "max": float(margins.max()),
-        },
+        "margin": _spread(margins),
+        "prompt_success_out_earned_in": int((over_oracle <= 0).sum()),
+        "margin_over_oracle": _spread(over_oracle),
         "best_non_success_outcomes": outcomes,
         "worst": [
             {
@@ -232,6 +243,7 @@ def summary(found: list[Found]) -> dict[str, Any]:
                 "outcome": f.best_outcome,
                 "steps": f.best_steps,
                 "success_return": round(f.success_return, 2),
+                "oracle_return": round(f.oracle_return, 2),
             }
             for f in sorted(found, key=lambda f: f.margin)[:5]
         ],
@@ -271,7 +283,7 @@ def audit(
         out[start] = summary(fs) | {
             "per_scenario": [
                 {"episode": f.episode, "success_return": f.success_return, "best_return": f.best_return,
-                 "best_outcome": f.best_outcome, "best_steps": f.best_steps}
+                 "best_outcome": f.best_outcome, "best_steps": f.best_steps, "oracle_return": f.oracle_return}
                 for f in fs
             ]
         }  # fmt: skip
@@ -320,8 +332,10 @@ def _main(argv: list[str] | None = None) -> int:
         s, m = result[start], result[start]["margin"]
         verdict = "holds" if s["holds"] else f"out-earned in {s['out_earned_in']} of {s['scenarios']}"
         print(
-            f"{args.benchmark}, search from {start}: {verdict}; success minus best non-success: min {m['min']:+.1f}, "
-            f"median {m['median']:+.1f}, max {m['max']:+.1f}; best non-successes {s['best_non_success_outcomes']}"
+            f"{args.benchmark}, search from {start}: {verdict}; best success minus best non-success: "
+            f"min {m['min']:+.1f}, median {m['median']:+.1f}, max {m['max']:+.1f}; the oracle's prompt success "
+            f"out-earned in {s['prompt_success_out_earned_in']} of {s['scenarios']}; "
+            f"best non-successes {s['best_non_success_outcomes']}"
         )
     if args.json is not None:
         write_json(args.json, result)
