@@ -19,7 +19,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-SCORE, RESCORE = "test-eval-s0-n500.json", "v3-rescore-s0-n500.json"
+from qcsac.run_folder import score_file_name
+
+SCORE, RESCORE = score_file_name(0, 500), score_file_name(0, 500, "v3")
 
 
 def pairs(roots: list[Path]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
@@ -28,7 +30,10 @@ def pairs(roots: list[Path]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]
     for root in roots:
         for run in sorted(p for p in root.iterdir() if p.is_dir()):
             if (run / SCORE).is_file() and (run / RESCORE).is_file():
-                out.append((str(run), json.loads((run / SCORE).read_text()), json.loads((run / RESCORE).read_text())))
+                own, again = json.loads((run / SCORE).read_text()), json.loads((run / RESCORE).read_text())
+                if own.get("policy_sha256") != again.get("policy_sha256"):
+                    raise ValueError(f"{run}: its score and re-score are of different weights")
+                out.append((str(run), own, again))
     return out
 
 

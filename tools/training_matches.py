@@ -55,7 +55,12 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--eval-every", type=int, default=20)
-    parser.add_argument("--benchmark", default="v2", help="the candidate's --benchmark (default v2, the control's)")
+    parser.add_argument(
+        "--benchmark",
+        choices=("v2", "v3"),
+        default="v2",
+        help="the candidate's --benchmark (default v2, the control's)",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         outs = [Path(tmp) / "control", Path(tmp) / "candidate"]
