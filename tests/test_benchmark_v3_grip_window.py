@@ -150,3 +150,17 @@ def test_an_id_makes_its_own_version_alone() -> None:
     envs = gym.make_vec("qcsac/OversteerAvoidance-v2", num_envs=2, vectorization_mode="vector_entry_point")
     assert envs.unwrapped.benchmark == "v2"  # type: ignore[attr-defined]
     envs.close()
+
+
+def test_envs_pickle_with_their_version() -> None:
+    import pickle
+
+    env = gym.make("qcsac/OversteerAvoidance-v2").unwrapped
+    again = pickle.loads(pickle.dumps(env))
+    assert again.benchmark == "v2" and again._sim.benchmark == "v2"
+    # A pickle made before versions were named has no benchmark: it was a v2 env.
+    state = env.__getstate__()  # type: ignore[attr-defined]
+    del state["benchmark"]
+    old = type(env).__new__(type(env))
+    old.__setstate__(state)  # type: ignore[attr-defined]
+    assert old._sim.benchmark == "v2"  # type: ignore[attr-defined]

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from qcsac.envs import of_version
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome
+from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, UNNAMED_BENCHMARK, BatchSim, Outcome
 from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observation = NDArray[np.float32]
@@ -164,7 +164,7 @@ class OversteerAvoidanceEnv(gym.Env[Observation, Action]):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         seed, saved = state.pop("_sim_rebuild")
-        self.__dict__.update(state)
+        self.__dict__.update({"benchmark": UNNAMED_BENCHMARK} | state)  # pickled before v3: v2's
         self._sim = BatchSim(1, seed=seed, config=self._config, threads=1, benchmark=self.benchmark)
         self._sim.load_state(saved)
 

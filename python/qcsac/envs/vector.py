@@ -33,7 +33,15 @@ from numpy.typing import NDArray
 from qcsac.envs import of_version
 from qcsac.envs.options import scenario_option
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.sim import DEFAULT_BENCHMARK, OUTCOME_LABELS, REWARD_TERMS, BatchSim, Outcome, episode_steps
+from qcsac.sim import (
+    DEFAULT_BENCHMARK,
+    OUTCOME_LABELS,
+    REWARD_TERMS,
+    UNNAMED_BENCHMARK,
+    BatchSim,
+    Outcome,
+    episode_steps,
+)
 from qcsac.topdown import RENDER_FPS, Hud, draw_scene
 
 Observations = NDArray[np.float32]
@@ -197,7 +205,7 @@ class OversteerAvoidanceVectorEnv(VectorEnv[Observations, Actions, NDArray[Any]]
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         num_envs, seed, threads, saved = state.pop("_sim_rebuild")
-        self.__dict__.update(state)
+        self.__dict__.update({"benchmark": UNNAMED_BENCHMARK} | state)  # pickled before v3: v2's
         self._sim = BatchSim(num_envs, seed=seed, config=self._config, threads=threads, benchmark=self.benchmark)
         self._sim.load_state(saved)
 
