@@ -57,3 +57,20 @@ def run_metrics(out: Path) -> list[dict[str, str]]:
     """A run's metrics.csv rows without the wall-clock column."""
     with (out / "metrics.csv").open() as f:
         return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
+
+
+def learner_batch(n: int, g: Any, obs_size: int, action_size: int = 2) -> Any:
+    """A random ``qcsac.learn.transitions.Batch`` of ``n`` rows from generator ``g``: observations
+    in [0, 20), actions in [−0.9, 0.9), a done in about one row of ten (torch imported here,
+    so the torch-free tests need not)."""
+    import torch
+
+    from qcsac.learn.transitions import Batch
+
+    return Batch(
+        torch.rand(n, obs_size, generator=g) * 20,
+        torch.rand(n, action_size, generator=g) * 1.8 - 0.9,
+        torch.randn(n, generator=g),
+        torch.rand(n, obs_size, generator=g) * 20,
+        (torch.rand(n, generator=g) < 0.1).float(),
+    )

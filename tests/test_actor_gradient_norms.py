@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import torch
 
-from helpers import assert_same_run_state, run_metrics
+from helpers import assert_same_run_state, learner_batch, run_metrics
 from qcsac import demos
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
@@ -50,13 +50,8 @@ TINY = [
 
 
 def make_batch(n: int, g: torch.Generator) -> Batch:
-    return Batch(
-        torch.rand(n, OBS, generator=g) * 20,
-        torch.rand(n, ACT, generator=g) * 1.8 - 0.9,
-        torch.randn(n, generator=g),
-        torch.rand(n, OBS, generator=g) * 20,
-        (torch.rand(n, generator=g) < 0.1).float(),
-    )
+    batch: Batch = learner_batch(n, g, OBS, ACT)
+    return batch
 
 
 def learner(case: dict[str, Any], **settings: Any) -> Learner:

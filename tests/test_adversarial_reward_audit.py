@@ -14,8 +14,7 @@ import pytest
 
 from qcsac.oracle.adversary import AdversarySettings, SearchDriver, oracle_returns, search
 from qcsac.oracle.audit import pass_steps
-from qcsac.oracle.labels import Label, find_labels
-from qcsac.oracle.replay import roll_out
+from qcsac.oracle.labels import Label, find_labels, replay
 from qcsac.sim import Outcome, default_config
 
 SMALL = AdversarySettings(candidates=16, iterations=3)
@@ -27,16 +26,8 @@ def scenarios() -> list[Label]:
     found = find_labels(0, 500, benchmark="v2")
     assert found is not None
     labels = [label for label in found[0].labels if label.avoidable][:6]
-    plans = [label.actions for label in labels if label.actions is not None]
-    r = roll_out(
-        [label.scenario for label in labels],
-        lambda _o, t: np.array([p[min(t, len(p) - 1)] for p in plans], dtype=np.float32),
-        max(len(p) for p in plans),
-        default_config(),
-        1,
-        benchmark="v3",
-    )
-    return [label for label, o in zip(labels, r.outcome) if o == Outcome.SUCCESS][:3]
+    outcome, _, _ = replay(labels, threads=1, benchmark="v3")
+    return [label for label, o in zip(labels, outcome) if o == Outcome.SUCCESS][:3]
 
 
 def test_the_search_driver_follows_the_oracle_until_it_takes_over(scenarios: list[Label]) -> None:

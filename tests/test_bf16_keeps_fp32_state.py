@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 import torch
 
-from helpers import WALL_CLOCK, assert_same_run_state, run_metrics
+from helpers import WALL_CLOCK, assert_same_run_state, learner_batch, run_metrics
 from qcsac import demos
 from qcsac.learn import checkpoint
 from qcsac.learn.learner import Learner
@@ -30,13 +30,8 @@ METHODS = ["qcsac", "sac", "bcsac", "bc"]
 
 
 def make_batch(n: int, g: torch.Generator) -> Batch:
-    return Batch(
-        torch.rand(n, OBS, generator=g) * 20,
-        torch.rand(n, ACT, generator=g) * 1.8 - 0.9,
-        torch.randn(n, generator=g),
-        torch.rand(n, OBS, generator=g) * 20,
-        (torch.rand(n, generator=g) < 0.1).float(),
-    )
+    batch: Batch = learner_batch(n, g, OBS, ACT)
+    return batch
 
 
 def learner(method: str, precision: str) -> Learner:

@@ -113,7 +113,8 @@ def _main(argv: list[str] | None = None) -> int:
 
         check_format(args.video_format)
     policy = load_policy(args.checkpoint)
-    benchmark = scoring_benchmark(args.checkpoint, args.benchmark)
+    trained = trained_benchmark(args.checkpoint)
+    benchmark = scoring_benchmark(args.checkpoint, args.benchmark, trained)
     labels = (
         None
         if args.no_oracle
@@ -122,7 +123,6 @@ def _main(argv: list[str] | None = None) -> int:
     summary, outcomes = score(
         policy, args.checkpoint, args.episodes, args.eval_seed, args.config, args.threads, labels, benchmark=benchmark
     )
-    trained = trained_benchmark(args.checkpoint)
     if trained is not None and trained != benchmark:
         summary["trained_benchmark"] = trained  # a re-score: the policy learnt another version's rules
     if "oracle" not in summary and not args.no_oracle:

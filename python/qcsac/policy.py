@@ -89,12 +89,11 @@ def trained_benchmark(path: str | Path) -> str | None:
     return recorded_benchmark(checkpoint.load(policy_file(p))["settings"])
 
 
-def scoring_benchmark(path: str | Path, asked: str | None) -> str:
-    """The version to score the policy at ``path`` on: ``asked``, else the one it was trained on;
-    a ValueError saying to name one where neither is known."""
+def scoring_benchmark(path: str | Path, asked: str | None, trained: str | None) -> str:
+    """The version to score the policy at ``path`` on: ``asked``, else ``trained``, the one it was
+    trained on (:func:`trained_benchmark`); a ValueError saying to name one where neither is known."""
     if asked is not None:
         return check_benchmark(asked)
-    trained = trained_benchmark(path)
     if trained is None:
         raise ValueError(f"{path} does not record the benchmark version it was trained on: name it with --benchmark")
     return trained

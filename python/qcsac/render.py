@@ -25,7 +25,7 @@ from typing import Any
 from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
 from qcsac._io import write_json
 from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
-from qcsac.policy import scoring_benchmark
+from qcsac.policy import scoring_benchmark, trained_benchmark
 from qcsac.recording import FORMATS, record_episode, record_episodes
 from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, Policy
 from qcsac.topdown import View
@@ -106,7 +106,11 @@ def _main(argv: list[str] | None = None) -> int:
     view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
     policy = policy_from(args.policy, args.seed, args.config)
     trained = Path(args.policy).exists()
-    benchmark = scoring_benchmark(args.policy, args.benchmark) if trained else args.benchmark or DEFAULT_BENCHMARK
+    benchmark = (
+        scoring_benchmark(args.policy, args.benchmark, trained_benchmark(args.policy))
+        if trained
+        else args.benchmark or DEFAULT_BENCHMARK
+    )
     title = Path(args.policy).name if trained else args.policy
     count = 1 if args.out is not None else args.episodes
     if args.scenario is None:

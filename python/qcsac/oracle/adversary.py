@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.oracle.labels import Label
+from qcsac.oracle.labels import Label, play_labels
 from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
 from qcsac.sim import Obs, Outcome, episode_steps, full_config
@@ -198,18 +198,10 @@ def oracle_returns(
     labels: list[Label], overrides: dict[str, Any] | None, threads: int | None = None, *, benchmark: str
 ) -> NDArray[np.float64]:
     """Each label's return, its successful actions replayed (the search's first success return)."""
-    plans = [label.actions for label in labels if label.actions is not None]
-    length = max(len(p) for p in plans)
-
-    def replay(_obs: NDArray[np.float32], t: int) -> NDArray[np.float32]:
-        return np.array([p[min(t, len(p) - 1)] for p in plans], dtype=np.float32)
-
-    config = full_config(overrides)
-    r = roll_out([label.scenario for label in labels], replay, length, config, threads, benchmark=benchmark)
-    if not (r.outcome == Outcome.SUCCESS).all():
+    played = play_labels(labels, overrides, threads, benchmark=benchmark)
+    if not (played.outcome[: len(labels)] == Outcome.SUCCESS).all():
         raise RuntimeError(f"an oracle label does not succeed on benchmark {benchmark}: labels of another version?")
-    returns: NDArray[np.float64] = r.rewards.astype(np.float64).sum(axis=0)
-    return returns
+    return played.returns[: len(labels)]
 
 
 def _spread(x: NDArray[np.float64]) -> dict[str, float]:

@@ -414,6 +414,17 @@ def replay(
     Returns each replay's first outcome, its step and the observation it reached.
     """
     n = len(labels)
+    played = play_labels(labels, overrides, threads, benchmark=benchmark)
+    steps = np.where(played.running, 0, played.steps)  # 0 where the actions ran out first
+    return played.outcome[:n], steps[:n], played.final_obs[:n]
+
+
+def play_labels(
+    labels: Sequence[Label], overrides: dict[str, Any] | None = None, threads: int | None = None, *, benchmark: str
+) -> FirstEpisodes:
+    """:func:`replay`'s episodes, played: each label's actions open-loop on its scenario, in
+    rows 0 … n − 1 (one row for no labels), with every tally (returns included)."""
+    n = len(labels)
     sim = BatchSim(max(n, 1), seed=0, config=overrides, threads=threads, benchmark=benchmark)
     obs = sim.reset(scenarios=[label.scenario for label in labels] or None)
     length = max((len(label.actions) for label in labels if label.actions is not None), default=0)
@@ -421,9 +432,7 @@ def replay(
     for i, label in enumerate(labels):
         assert label.actions is not None
         plan[: len(label.actions), i] = label.actions
-    played = FirstEpisodes(sim, obs, lambda _, t: plan[t], horizon=length).play()
-    steps = np.where(played.running, 0, played.steps)  # 0 where the actions ran out first
-    return played.outcome[:n], steps[:n], played.final_obs[:n]
+    return FirstEpisodes(sim, obs, lambda _, t: plan[t], horizon=length).play()
 
 
 def fill_digests(labels: list[Label], overrides: dict[str, Any] | None, threads: int | None, *, benchmark: str) -> None:

@@ -136,17 +136,12 @@ def _matches(setting: Any, value: str) -> bool:
 def select(runs: list[RunRecord], where: dict[str, str]) -> list[RunRecord]:
     """The runs whose settings match every ``where`` filter (none left is a mistake)."""
     for key in where:
-        if key != "benchmark" and all(key not in r.settings for r in runs):
+        if all(key not in r.settings for r in runs):
             raise UsageError(f"--where {key}: no run has the setting {key!r}")
-    kept = [r for r in runs if all(_matches(_setting(r, k), v) for k, v in where.items())]
+    kept = [r for r in runs if all(_matches(r.settings.get(k), v) for k, v in where.items())]
     if not kept:
         raise UsageError("--where " + " ".join(f"{k}={v}" for k, v in where.items()) + ": no run matches")
     return kept
-
-
-def _setting(run_: RunRecord, key: str) -> Any:
-    """A run's setting; the benchmark version is every run's, named or not."""
-    return run_.benchmark if key == "benchmark" else run_.settings.get(key)
 
 
 def _percent(x: float | None) -> str:

@@ -68,7 +68,7 @@ class RunRecord:
     @property
     def benchmark(self) -> str:
         """The benchmark version the run trained on (a run made before versions were named is v2's)."""
-        return recorded_benchmark(self.settings)
+        return str(self.settings["benchmark"])
 
     @property
     def finished(self) -> bool:
@@ -107,6 +107,8 @@ def load_run(
     settings = config.get("settings") if isinstance(config, dict) else None
     if not isinstance(settings, dict) or not {"seed", "episodes"} <= set(settings):
         raise ValueError(f"{path / CONFIG}: not a qcsac.train run (no settings with seed and episodes)")
+    # Every run names its version, those made before versions (v2's) too: one view of the settings.
+    settings = settings | {"benchmark": recorded_benchmark(settings)}
     cost, training = _metrics(path / METRICS_FILE)
     curve = []
     for row in read_jsonl(path / EVALS, quiet=True):
@@ -122,7 +124,7 @@ def load_run(
     steps, wall = cost.get(last, (0, 0.0))
     test_path = path / score_file_name(eval_seed, eval_episodes, rescore)
     test = read_json(test_path) if test_path.exists() else None
-    expected = rescore or recorded_benchmark(settings)
+    expected = rescore or settings["benchmark"]
     if test is not None and recorded_benchmark(test) != expected:
         raise ValueError(f"{test_path}: a score on benchmark {recorded_benchmark(test)}, not the {expected} it must be")
     if test is not None and (test.get("run_episodes") != last or test.get("policy_sha256") != policy_digest(path)):
