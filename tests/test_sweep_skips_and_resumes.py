@@ -93,8 +93,8 @@ EVERY_SETTING: dict[str, Any] = {
     "learning_starts": 64, "target_entropy": -1.5, "initial_alpha": 0.5, "bc_lambda": 0.2,
     "bc_action_clip": 0.99, "fer_scale": 0.25, "demos": "d.npz", "demo_capacity": 10, "eval_every": 5,
     "eval_episodes": 3, "checkpoint_every": 4, "status_every": 2, "config": {"road": {"friction": 1.0}},
-    "log_std_bound": "clip", "update_path": "eager", "demo_term_scale": 2.0, "grad_norms": True,
-    "benchmark": "v2",
+    "log_std_bound": "clip", "squash_correction": "epsilon", "update_path": "eager", "demo_term_scale": 2.0,
+    "grad_norms": True, "benchmark": "v2",
 }  # fmt: skip
 """A value other than the default for every setting (the method apart: an ablation is QC-SAC's;
 the update path apart: the fast paths compute in fp32, and the precision here is bf16)."""

@@ -15,7 +15,15 @@ from collections.abc import Mapping
 from typing import Any
 
 from qcsac._cli import json_object
-from qcsac.learn.settings import ABLATIONS, LOG_STD_BOUNDS, METHODS, PRECISIONS, UPDATE_PATHS, TrainSettings
+from qcsac.learn.settings import (
+    ABLATIONS,
+    LOG_STD_BOUNDS,
+    METHODS,
+    PRECISIONS,
+    SQUASH_CORRECTIONS,
+    UPDATE_PATHS,
+    TrainSettings,
+)
 from qcsac.sim import BENCHMARKS
 
 DEFAULTS = TrainSettings()
@@ -29,6 +37,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "device": ("cpu", "cuda"),
     "precision": PRECISIONS,
     "log_std_bound": LOG_STD_BOUNDS,
+    "squash_correction": SQUASH_CORRECTIONS,
     "update_path": UPDATE_PATHS,
 }
 """Settings whose value is one of a few words."""

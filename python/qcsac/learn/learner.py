@@ -53,7 +53,8 @@ class Learner:
         device = torch.device(settings.device)
         self.device = device
         torch.manual_seed(settings.seed)
-        self.actor = Actor(observation_size, action_size, settings.hidden, obs_scale, settings.log_std_bound).to(device)
+        bounds = settings.log_std_bound, settings.squash_correction
+        self.actor = Actor(observation_size, action_size, settings.hidden, obs_scale, *bounds).to(device)
         self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=settings.lr, fused=True)
         self.critic = TwinCritic(observation_size, action_size, settings.hidden, obs_scale).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)

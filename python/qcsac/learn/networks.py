@@ -24,6 +24,8 @@ LOG_STD_MIN = -5.0
 LOG_STD_MAX = 2.0
 CLIP_LOG_STD_MIN = -20.0
 """Stable-Baselines3's lower clip of log σ (``log_std_bound="clip"``)."""
+SB3_SQUASH_EPSILON = 1e-6
+"""Stable-Baselines3's ε in log(1 − a² + ε) (``squash_correction="epsilon"``)."""
 _EPS = 1e-6
 
 
@@ -55,6 +57,7 @@ class Actor(MasterWeights):
         hidden: int,
         obs_scale: np.ndarray | None = None,
         log_std_bound: str = "squash",
+        squash_correction: str = "exact",
     ) -> None:
         super().__init__()
         self.scaler = ObservationScaler(observation_scale(observation_size) if obs_scale is None else obs_scale)
@@ -62,6 +65,7 @@ class Actor(MasterWeights):
         self.head = nn.Linear(hidden, 2 * action_size)
         self.action_size = action_size
         self.log_std_bound = log_std_bound
+        self.squash_correction = squash_correction
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Mean and log-std of the pre-tanh Gaussian."""
@@ -82,7 +86,7 @@ class Actor(MasterWeights):
         noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
         pre = mean + std * noise
         action = torch.tanh(pre)
-        log_prob = _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+        log_prob = _gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, action)
         return action, log_prob
 
     def log_prob(self, obs: torch.Tensor, action: torch.Tensor, clip: float = 1.0 - _EPS) -> torch.Tensor:
@@ -91,7 +95,13 @@ class Actor(MasterWeights):
         clipped = action.clamp(-clip, clip)
         pre = torch.atanh(clipped)
         noise = (pre - mean) / log_std.exp()
-        return _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+        return _gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, clipped)
+
+    def _squash_log_det(self, pre: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Σ log(1 − tanh²u) of the squash a = tanh u, as :data:`~qcsac.learn.settings.SQUASH_CORRECTIONS` says."""
+        if self.squash_correction == "epsilon":  # SB3's: from a, so it is flat where a rounds to ±1
+            return torch.log(1.0 - action.pow(2) + SB3_SQUASH_EPSILON).sum(-1)
+        return _tanh_log_det(pre)
 
     def mean_action(self, obs: torch.Tensor) -> torch.Tensor:
         """The deterministic action tanh(μ) used for evaluation and by BC."""

@@ -21,12 +21,19 @@ ABLATIONS = ("full", "no-sddu", "no-qnfd", "none")
 """QC-SAC ablations of the paper's Fig. 7c: which of QNfD and SDDU are kept."""
 
 PRECISIONS = ("fp32", "bf16")
+"""Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
+
 LOG_STD_BOUNDS = ("squash", "clip")
 """How the actor bounds log σ: ``squash``, smoothly into [−5, 2] (CleanRL's form; an
 untrained actor starts at σ ≈ e^−1.5); ``clip``, a hard clip to [−20, 2] (Stable-Baselines3's;
 σ ≈ 1 at the start). The "why" experiments' SAC baseline compares them (results/why-v2/)."""
 
-"""Arithmetic of the networks' passes in a gradient step (docs/learners.md, Precision)."""
+SQUASH_CORRECTIONS = ("exact", "epsilon")
+"""The tanh term of log π(a|s) = log N(u; μ, σ) − Σ log(1 − tanh²u): ``exact``, computed
+from u in a form stable for any |u| (so a saturated action costs ever more entropy);
+``epsilon``, Stable-Baselines3's log(1 − a² + 10⁻⁶) from the action a = tanh u, which is
+bounded at log 10⁻⁶ and has no gradient once a rounds to ±1 (a saturated, bang-bang action
+costs a fixed amount). The SAC baseline experiment swaps it in."""
 
 UPDATE_PATHS = ("eager", "fused", "compiled")
 """How a gradient step is computed (docs/learners.md, Update path): ``eager``, torch's
@@ -71,6 +78,8 @@ class TrainSettings:
     """Width of both hidden layers of the actor and of each critic."""
     log_std_bound: str = "squash"
     """How the actor bounds log σ: ``squash`` (smooth, into [−5, 2]) or ``clip`` (SB3's hard clip to [−20, 2])."""
+    squash_correction: str = "exact"
+    """The tanh term of log π: ``exact`` (stable in u = atanh a) or ``epsilon`` (SB3's log(1 − a² + 10⁻⁶))."""
     gamma: float = 0.99
     """Discount factor γ."""
     tau: float = 0.005
@@ -134,6 +143,8 @@ class TrainSettings:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.log_std_bound not in LOG_STD_BOUNDS:
             raise ValueError(f"log_std_bound must be one of {LOG_STD_BOUNDS}, got {self.log_std_bound!r}")
+        if self.squash_correction not in SQUASH_CORRECTIONS:
+            raise ValueError(f"squash_correction must be one of {SQUASH_CORRECTIONS}, got {self.squash_correction!r}")
         if self.update_path not in UPDATE_PATHS:
             raise ValueError(f"update_path must be one of {UPDATE_PATHS}, got {self.update_path!r}")
         if self.update_path != "eager" and self.precision != "fp32":
@@ -203,11 +214,23 @@ class TrainSettings:
                 raise ValueError(
                     f"{name} {does} the actor's demonstration term; {self.method} has none (qcsac and bcsac do)"
                 )
-            if given and self.update_path != "eager":
-                raise ValueError(
-                    f"{name} is implemented on the eager update path only; it needs update_path eager, "
-                    f"got {self.update_path}"
-                )
+        if self.eager_only and self.update_path != "eager":
+            raise ValueError(
+                f"{', '.join(self.eager_only)} {'is' if len(self.eager_only) == 1 else 'are'} implemented on the "
+                f"eager update path only; it needs update_path eager, got {self.update_path}"
+            )
+
+    @property
+    def eager_only(self) -> tuple[str, ...]:
+        """The settings given away from their defaults that only the eager update computes
+        (the fused step's hand-derived gradients are those of the defaults)."""
+        given = {
+            "grad_norms": self.grad_norms,
+            "demo_term_scale": self.demo_term_scale != 1.0,
+            "log_std_bound": self.log_std_bound != "squash",
+            "squash_correction": self.squash_correction != "exact",
+        }
+        return tuple(name for name, away in given.items() if away)
 
     @property
     def longest_episode(self) -> int:
@@ -270,7 +293,9 @@ class TrainSettings:
     def from_dict(cls, data: dict[str, Any]) -> TrainSettings:
         """Inverse of :meth:`to_dict`; a run saved before versions were named is v2's."""
         fields = {f.name for f in dataclasses.fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in fields} | {"benchmark": recorded_benchmark(data)})
+        values: dict[str, Any] = {k: v for k, v in data.items() if k in fields}
+        values["benchmark"] = recorded_benchmark(data)
+        return cls(**values)
 
 
 RESUMABLE = ("episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every")

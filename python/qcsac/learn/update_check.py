@@ -37,10 +37,10 @@ def _batch(n: int, g: torch.Generator, device: str) -> Batch:
 
 def measure(settings: TrainSettings, seconds: float = 0.6, rounds: int = 3) -> dict[str, Any]:
     """Updates/s of both paths for ``settings`` (medians of ``rounds``, ``seconds`` in all)
-    and the path ``auto`` chooses. A run whose settings only the eager path computes
-    (``grad_norms``, a ``demo_term_scale``) gets eager, unmeasured."""
-    if settings.grad_norms or settings.demo_term_scale != 1.0:
-        return {"chose": "eager", "reason": "grad_norms and demo_term_scale are computed by the eager path alone"}
+    and the path ``auto`` chooses. A run with settings only the eager path computes
+    (:attr:`TrainSettings.eager_only`) gets eager, unmeasured."""
+    if settings.eager_only:
+        return {"chose": "eager", "reason": f"{', '.join(settings.eager_only)}: computed by the eager path alone"}
     g = torch.Generator().manual_seed(0)
     rl, demo = _batch(settings.batch_size, g, settings.device), _batch(settings.demo_batch_size, g, settings.device)
     learners = {

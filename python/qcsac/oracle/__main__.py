@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 from qcsac._cli import Parser, add_benchmark, json_object, run
 from qcsac._io import write_json
@@ -63,7 +64,7 @@ def _main(argv: list[str] | None = None) -> int:
         use_cache=not args.recompute,
         benchmark=args.benchmark,
     )
-    summary = labels.summary() | {
+    summary: dict[str, Any] = labels.summary() | {
         "benchmark": args.benchmark,
         "seed": args.eval_seed,
         "timing_s": labels.timing,

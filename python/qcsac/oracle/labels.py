@@ -305,7 +305,8 @@ def labels_for(
 def _obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
     s = config["scenario"]
     far = [max((o["distance"] for o in sc["obstacles"]), default=-np.inf) for sc in scenarios]
-    return float(s["kick_plate_x"]) + np.array(far) + float(s["obstacle_length"])
+    ends: NDArray[np.float64] = float(s["kick_plate_x"]) + np.asarray(far, dtype=np.float64)
+    return ends + float(s["obstacle_length"])
 
 
 def _digest(obs: NDArray[np.float32]) -> str:
