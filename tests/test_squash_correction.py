@@ -94,3 +94,23 @@ def test_update_path_auto_takes_eager_for_the_sb3_actor_options() -> None:
     for extra in ({"log_std_bound": "clip"}, {"squash_correction": "epsilon"}):
         check = update_check.measure(TrainSettings(method="sac", hidden=16, **extra))  # type: ignore[arg-type]
         assert check["chose"] == "eager" and next(iter(extra)) in check["reason"]
+
+
+def test_epsilon_is_stable_baselines3s_own_log_density() -> None:
+    """Against SB3's SquashedDiagGaussianDistribution, on the same μ and log σ: log π of our
+    samples (from their pre-tanh values) and of given actions (SB3 clips only atanh's input
+    to ±(1 − float32 ε)), saturated ones included."""
+    distributions = pytest.importorskip("stable_baselines3.common.distributions")
+    torch.manual_seed(3)
+    actor = Actor(OBS, ACT, 32, log_std_bound="clip", squash_correction="epsilon")
+    with torch.no_grad():
+        actor.head.bias[:ACT] += 9.0  # means near 9 and σ near 1: many actions round to 1
+        obs = torch.rand(256, OBS) * 10
+        mean, log_std = actor.distribution(obs)
+        sb3 = distributions.SquashedDiagGaussianDistribution(ACT).proba_distribution(mean, log_std)
+        action, log_prob = actor.sample(obs, torch.Generator().manual_seed(4))
+        pre = mean + log_std.exp() * torch.randn(mean.shape, generator=torch.Generator().manual_seed(4))
+        assert int((action == 1.0).sum()) > 10
+        torch.testing.assert_close(log_prob, sb3.log_prob(action, pre), atol=1e-4, rtol=1e-5)
+        given = actor.log_prob(obs, action, clip=1.0 - torch.finfo(torch.float32).eps)
+        torch.testing.assert_close(given, sb3.log_prob(action), atol=1e-4, rtol=1e-5)

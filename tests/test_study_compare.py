@@ -90,3 +90,22 @@ def test_a_missing_score_and_a_wrong_control_are_named(tmp_path: Path, capsys: p
     assert "bare: no score test-eval-s0-n20.json" in capsys.readouterr().err
     assert compare(tmp_path, {"r": [run]}, "nope")[0] == 2
     assert "--control 'nope' is none of the arms (r)" in capsys.readouterr().err
+
+
+def test_a_folder_given_twice_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a, b = scored_run(tmp_path, "a", {0}), scored_run(tmp_path, "b", {1})
+    for arms in ({"x": [a, a], "y": [b]}, {"x": [a], "y": [b, tmp_path / "a"]}):
+        assert compare(tmp_path, arms, "y")[0] == 2
+        err = capsys.readouterr().err
+        assert "is given twice" in err and "a run counts once" in err, err
+
+
+def test_arms_of_unequal_size_pair_their_fractions(tmp_path: Path) -> None:
+    """Four control runs against three: each scenario's fraction is over each arm's own runs."""
+    control = [scored_run(tmp_path, f"c{i}", {0} if i == 0 else set()) for i in range(4)]
+    arm = [scored_run(tmp_path, f"a{i}", {0, 1}) for i in range(3)]
+    code, result = compare(tmp_path, {"arm": arm, "control": control}, "control")
+    paired = result["arms"][0]["paired"]
+    assert code == 0 and paired["runs"] == [3, 4]
+    assert paired["difference"] == pytest.approx(((1 - 1 / 4) + 1) / SCENARIOS)
+    assert result["arms"][1]["iqm"]["runs"] == 4 and result["arms"][0]["improvement"]["probability"] == 1.0

@@ -95,7 +95,8 @@ class Actor(MasterWeights):
         clipped = action.clamp(-clip, clip)
         pre = torch.atanh(clipped)
         noise = (pre - mean) / log_std.exp()
-        return _gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, clipped)
+        # SB3's correction reads the action as given (only atanh's input is clipped there).
+        return _gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, action)
 
     def _squash_log_det(self, pre: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Σ log(1 − tanh²u) of the squash a = tanh u, as :data:`~qcsac.learn.settings.SQUASH_CORRECTIONS` says."""

@@ -32,8 +32,8 @@ SQUASH_CORRECTIONS = ("exact", "epsilon")
 """The tanh term of log π(a|s) = log N(u; μ, σ) − Σ log(1 − tanh²u): ``exact``, computed
 from u in a form stable for any |u| (so a saturated action costs ever more entropy);
 ``epsilon``, Stable-Baselines3's log(1 − a² + 10⁻⁶) from the action a = tanh u, which is
-bounded at log 10⁻⁶ and has no gradient once a rounds to ±1 (a saturated, bang-bang action
-costs a fixed amount). The SAC baseline experiment swaps it in."""
+bounded below by log 10⁻⁶ and has no gradient once a rounds to ±1 (a saturated, bang-bang
+action costs at most −log 10⁻⁶ ≈ 13.8 nats per dimension). The SAC baseline experiment swaps it in."""
 
 UPDATE_PATHS = ("eager", "fused", "compiled")
 """How a gradient step is computed (docs/learners.md, Update path): ``eager``, torch's
@@ -215,9 +215,10 @@ class TrainSettings:
                     f"{name} {does} the actor's demonstration term; {self.method} has none (qcsac and bcsac do)"
                 )
         if self.eager_only and self.update_path != "eager":
+            one = len(self.eager_only) == 1
             raise ValueError(
-                f"{', '.join(self.eager_only)} {'is' if len(self.eager_only) == 1 else 'are'} implemented on the "
-                f"eager update path only; it needs update_path eager, got {self.update_path}"
+                f"{', '.join(self.eager_only)} {'is' if one else 'are'} implemented on the eager update path only; "
+                f"{'it needs' if one else 'they need'} update_path eager, got {self.update_path}"
             )
 
     @property

@@ -147,7 +147,8 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             "–" if paired is None else f"{paired['sign_test_p']:.2g}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    note = "\nWith three runs the IQM trims none: it is their mean, and its interval cannot reach past their range.\n"
+    return "\n".join(lines) + "\n" + (note if any(len(r["runs"]) == MIN_RUNS for r in rows) else "")
 
 
 def _main(argv: list[str] | None = None) -> int:
@@ -169,6 +170,13 @@ def _main(argv: list[str] | None = None) -> int:
         parser.error(f"--control {args.control!r} is none of the arms ({', '.join(names)})")
     if args.json is not None and args.json.exists():
         raise UsageError(f"--json {args.json} exists; results are never written over")
+    seen: dict[Path, str] = {}
+    for name, *folders in args.arm:
+        for folder in folders:
+            key = Path(folder).resolve()
+            if key in seen:
+                raise UsageError(f"{folder} is given twice (in arm {seen[key]!r} and {name!r}): a run counts once")
+            seen[key] = name
     arms: list[Arm] = []
     scored: dict[Path, dict[str, Any]] = {}
     for name, *folders in args.arm:
