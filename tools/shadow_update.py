@@ -73,6 +73,20 @@ class Shadow:
         self.checks.append(check)
 
 
+def attach(trainer: Trainer, every: int) -> Shadow:
+    """Shadows ``trainer``'s updates every ``every``-th one; each check notes the episode it fell in."""
+    shadow = Shadow(trainer.learner, every)
+    trainer.learner.update = shadow  # type: ignore[method-assign]
+    log_episode = trainer.log.episode
+
+    def episode(row: dict[str, Any]) -> None:
+        shadow.episode = int(row["episode"])
+        log_episode(row)
+
+    trainer.log.episode = episode  # type: ignore[method-assign]
+    return shadow
+
+
 def _sizes(learner: Learner) -> tuple[int, int]:
     return learner.actor.body[0].in_features, learner.actor.action_size
 
@@ -93,15 +107,7 @@ def main() -> int:
     settings = TrainSettings(benchmark=args.benchmark, method=args.method, seed=args.seed, episodes=args.episodes,
                              hidden=128, precision="fp32", eval_every=50, eval_episodes=100)  # fmt: skip
     trainer = Trainer(settings, args.out, threads=1)
-    shadow = Shadow(trainer.learner, args.every)
-    trainer.learner.update = shadow  # type: ignore[method-assign]
-    log_episode = trainer.log.episode
-
-    def episode(row: dict[str, Any]) -> None:
-        shadow.episode = int(row["episode"])
-        log_episode(row)
-
-    trainer.log.episode = episode  # type: ignore[method-assign]
+    shadow = attach(trainer, args.every)
     summary = trainer.run(progress=True)
     gaps = {k: [c[k] for c in shadow.checks] for k in shadow.checks[0] if k.endswith("_gap_per_step")}
     report = {
