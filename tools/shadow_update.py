@@ -44,13 +44,13 @@ def _params(learner: Learner) -> dict[str, torch.Tensor]:
 class Shadow:
     """Wraps the trainer's eager ``learner.update``: every ``every``-th call, the fused step on the same batches too."""
 
-    def __init__(self, eager: Learner, every: int) -> None:
+    def __init__(self, eager: Learner, every: int, observation_size: int, action_size: int) -> None:
         self.eager, self.every, self.calls = eager, every, 0
         self.checks: list[dict[str, Any]] = []
         self.episode = 0
         rng = torch.get_rng_state()  # a Learner seeds torch's global generator; the run's draws must not move
         settings = eager.settings
-        self.fused = Learner(dataclasses.replace(settings, update_path="fused"), *_sizes(eager))
+        self.fused = Learner(dataclasses.replace(settings, update_path="fused"), observation_size, action_size)
         torch.set_rng_state(rng)
         self._update = eager.update
 
@@ -75,7 +75,7 @@ class Shadow:
 
 def attach(trainer: Trainer, every: int) -> Shadow:
     """Shadows ``trainer``'s updates every ``every``-th one; each check notes the episode it fell in."""
-    shadow = Shadow(trainer.learner, every)
+    shadow = Shadow(trainer.learner, every, trainer.sim.observation_size, trainer.sim.action_size)
     trainer.learner.update = shadow  # type: ignore[method-assign]
     log_episode = trainer.log.episode
 
@@ -85,10 +85,6 @@ def attach(trainer: Trainer, every: int) -> Shadow:
 
     trainer.log.episode = episode  # type: ignore[method-assign]
     return shadow
-
-
-def _sizes(learner: Learner) -> tuple[int, int]:
-    return learner.actor.body[0].in_features, learner.actor.action_size
 
 
 def main() -> int:
