@@ -201,14 +201,26 @@ def update_paths(
             loop.wait()
 
 
+def _runnable_others() -> int | None:
+    """Tasks runnable right now besides this one (``/proc/loadavg``'s fourth field; None off Linux):
+    unlike the load average, it does not remember the job that stopped a minute ago."""
+    try:
+        running = Path("/proc/loadavg").read_text().split()[3].split("/")[0]
+    except (OSError, IndexError):
+        return None
+    return max(int(running) - 1, 0)
+
+
 def update_paths_summary(seconds: float, rounds: int) -> dict[str, Any]:
     """The update-path benchmark as written to ``results/bench/``: as found, then with a busy loop."""
-    load, cpus = os.getloadavg()[0], os.cpu_count()
-    conditions = f"1-minute load average {load:.1f} on {cpus} CPUs at the start" + (
+    load, cpus, others = os.getloadavg()[0], os.cpu_count(), _runnable_others()
+    busy = others > 0 if others is not None else cpus is not None and load > 0.5 * cpus
+    seen = "" if others is None else f"{others} other tasks runnable at the start; "
+    conditions = f"{seen}1-minute load average {load:.1f} on {cpus} CPUs (it lags by a minute)" + (
         ": other jobs share the cores, so the wall-clock rates are depressed and noisy; "
         "the CPU-time rates and the per-round ratios are the comparable figures"
-        if cpus is not None and load > 0.5 * cpus
-        else ""
+        if busy
+        else ": quiet"
     )
     return {
         "cpu": cpu_model(),
