@@ -310,8 +310,6 @@ class Phases:
     def for_run(cls, settings: TrainSettings, observation_size: int, action_size: int) -> Phases:
         """A run's phases: plain, or for ``update_path="compiled"`` compiled after
         :data:`COMPILE_AFTER` steps (:data:`WARM_COMPILE_AFTER` where these shapes compiled before)."""
-        if settings.update_path != "eager" and settings.eager_only:  # TrainSettings refuses them; changed since?
-            raise ValueError(f"the fused update does not compute {', '.join(settings.eager_only)}")
         if settings.update_path != "compiled":
             return cls()
         s = settings

@@ -26,7 +26,8 @@ from qcsac._cli import Parser, UsageError, run
 from qcsac._io import file_digest, write_json
 from qcsac.run_folder import POLICY, read_json, score_file_name
 from qcsac.scoring import TEST_EPISODES
-from qcsac.sim import BENCHMARKS, Outcome, recorded_benchmark
+from qcsac.sim import BENCHMARKS, recorded_benchmark
+from qcsac.study import report
 from qcsac.study.stats import MIN_RUNS, improvement_probability, iqm_interval, paired_over_scenarios
 
 PROG = "python -m qcsac.study.compare"
@@ -75,7 +76,7 @@ def load_arm(
 ) -> tuple[Arm, list[dict[str, Any]]]:
     """An arm and its runs' scores."""
     scores = [read_score(f, eval_seed, episodes, rescore) for f in folders]
-    won = np.array([[o == Outcome.SUCCESS.label for o in s["episode_outcomes"]] for s in scores], dtype=float)
+    won = np.array([report.won(s) for s in scores], dtype=float)
     return Arm(name, tuple(folders), won), scores
 
 

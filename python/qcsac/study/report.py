@@ -187,13 +187,13 @@ def table_rows(groups: dict[str, list[RunRecord]], failure_labels: tuple[str, ..
     return rows
 
 
-def _won(test: dict[str, Any]) -> np.ndarray:
-    """(scenarios,) True where the scored run succeeded."""
+def won(test: dict[str, Any]) -> np.ndarray:
+    """(scenarios,) True where the scored run succeeded (a score's ``episode_outcomes``)."""
     return np.array([outcome == Outcome.SUCCESS.label for outcome in test["episode_outcomes"]], dtype=bool)
 
 
 def _successes(test: dict[str, Any]) -> set[int]:
-    return {int(k) for k in np.flatnonzero(_won(test))}
+    return {int(k) for k in np.flatnonzero(won(test))}
 
 
 def _pct(x: float | None) -> str:
@@ -258,7 +258,7 @@ def _success_matrix(runs: list[RunRecord]) -> np.ndarray | None:
     tests = [r.test for r in runs]
     if not tests or any(t is None or "episode_outcomes" not in t for t in tests):
         return None
-    return np.array([_won(t) for t in tests if t is not None], dtype=float)
+    return np.array([won(t) for t in tests if t is not None], dtype=float)
 
 
 def paired_tests(groups: dict[str, list[RunRecord]]) -> list[dict[str, Any]]:
