@@ -65,7 +65,10 @@ def build_parser() -> argparse.ArgumentParser:
         if f.name == "precision":
             help_text += "; auto: bf16 where this CPU runs it faster (measured), else fp32"
         if f.name == "update_path":
-            help_text += "; auto: fused where it is at least 1.1x faster on this CPU (measured), else eager"
+            help_text += (
+                "; auto: fused where it is at least 1.1x faster on this CPU (measured), else eager. "
+                "Not given: auto for a v3 run on the CPU in fp32 of at least 200 episodes, else eager"
+            )
         kwargs = flags.argument(f.name)
         if f.name in ("precision", "update_path"):  # resolved to a TrainSettings value before the run starts
             kwargs["choices"] = (*kwargs["choices"], "auto")
@@ -141,6 +144,25 @@ def resolve_precision(given: dict[str, Any], force: bool) -> dict[str, Any] | No
     return check
 
 
+def resolve_update_path(given: dict[str, Any]) -> dict[str, Any] | None:
+    """Resolves ``auto``, given or the default, to a path; returns the measured check
+    (recorded in config.json) or None. Given no path, new work (v3, CPU, fp32, long enough
+    to repay the check: ``update_check.unmeasured_default``) is measured as ``auto`` is, so
+    the fused step is its default wherever it pays; every other run keeps eager."""
+    from qcsac.learn import update_check
+
+    by_default = "update_path" not in given
+    eager = TrainSettings(**{**given, "update_path": "eager"})
+    if by_default and update_check.unmeasured_default(eager) is not None:
+        return None
+    if given.get("update_path", "auto") != "auto":
+        return None
+    check = update_check.measure(eager)
+    check["by_default"] = by_default
+    given["update_path"] = check["chose"]
+    return check
+
+
 def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
     from qcsac.learn import checkpoint
     from qcsac.learn.settings import resume_settings
@@ -154,12 +176,7 @@ def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
         check_memory(settings)
         return Trainer(settings, args.resume, resume=state, threads=args.threads)
     precision_check = resolve_precision(given, args.force_precision)
-    update_path_check = None
-    if given.get("update_path") == "auto":
-        from qcsac.learn import update_check
-
-        update_path_check = update_check.measure(TrainSettings(**{**given, "update_path": "eager"}))
-        given["update_path"] = update_path_check["chose"]
+    update_path_check = resolve_update_path(given)
     settings = TrainSettings(**given)
     check_memory(settings)
     out = args.out or Path("runs") / f"{settings.method}-{settings.ablation}-{settings.seed}"
@@ -226,6 +243,13 @@ def opening(trainer: Any) -> str:
         lines.append(
             f"--precision auto: {check['chose']} "
             f"(a bf16 matmul measured {check['bf16_speedup']:.2f}x fp32's speed here)"
+        )
+    path_check = (trainer.update_path_check or {}) if trainer.episodes_done == 0 else {}
+    if "fused_speedup" in path_check:
+        how = "the v3 default, measured" if path_check["by_default"] else "--update-path auto"
+        lines.append(
+            f"update path: {path_check['chose']} ({how}: the fused step ran "
+            f"{path_check['fused_speedup']:.2f}x eager's speed here; --update-path eager keeps autograd)"
         )
     return "\n".join(lines)
 

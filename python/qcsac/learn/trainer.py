@@ -124,6 +124,7 @@ class Trainer:
         timing) are recorded with the CPU in ``config.json``."""
         self.out = out
         self.precision_check = precision_check
+        self.update_path_check = update_path_check
         self.threads = torch.get_num_threads() if threads is None else threads
         if resume is not None:
             if resume["format"] != FORMAT:

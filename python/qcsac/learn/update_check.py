@@ -1,4 +1,4 @@
-"""``train --update-path auto``: the eager and fused steps timed on the CPU at hand.
+"""``train --update-path auto``: the eager and fused steps timed on the CPU at hand; the v3 default.
 
 The fused step is equal to round-off and faster wherever it was measured (1.2–1.6× on the
 AMD EPYC of issue 28), but how much depends on the CPU, the width and the load; ``auto``
@@ -6,6 +6,10 @@ times both (the run's method, width and batch sizes, on random batches, in inter
 rounds by this process's CPU time) and takes ``fused`` only when it is at least
 :data:`AUTO_MIN_SPEEDUP` faster. The check is recorded in ``config.json``. ``compiled`` is
 never chosen: its gain shows only after its compile, which a short check cannot time.
+
+A ``train`` run given no ``--update-path`` is measured the same way when it is new work
+(:func:`unmeasured_default` says when it is not): the fast path is then the default
+wherever it pays, and the check says so in ``config.json``.
 """
 
 from __future__ import annotations
@@ -19,10 +23,30 @@ import torch
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch
+from qcsac.sim import DEFAULT_BENCHMARK
 
 AUTO_MIN_SPEEDUP = 1.1
 """``--update-path auto`` takes ``fused`` when its updates/s are at least this many times eager's."""
+AUTO_DEFAULT_MIN_EPISODES = 200
+"""A run given no update path is measured only from this many episodes: the check takes 1–5 s,
+and a v3 run of 200 episodes (≥ 6,000 updates, ≥ 3 min at width 256) saves more than that at
+the 1.1× the check asks for; a shorter run, the suite's included, keeps eager unmeasured."""
 OBS, ACT = 98, 2
+
+
+def unmeasured_default(settings: TrainSettings) -> str | None:
+    """Why a run given no update path keeps ``eager`` without a check, or None when it is
+    measured as ``auto`` is. Runs on another benchmark than the one for new work keep eager,
+    the path v2's study and experiments trained on, so their runs stay comparable."""
+    if settings.benchmark != DEFAULT_BENCHMARK:
+        return f"benchmark {settings.benchmark}: the path its runs started with"
+    if settings.device != "cpu":
+        return f"device {settings.device}: the check times CPU work"
+    if settings.precision != "fp32":
+        return f"precision {settings.precision}: the fused step is fp32 only"
+    if settings.episodes < AUTO_DEFAULT_MIN_EPISODES:
+        return f"{settings.episodes} episodes: the check would cost more than it saves"
+    return None
 
 
 def _batch(n: int, g: torch.Generator, device: str) -> Batch:
