@@ -7,6 +7,8 @@ extension in ``python/qcsac``), one after the other on one torch thread, and com
 every column but the wall clock.
 
 ``python tools/training_matches.py ../study-tree . --method qcsac --episodes 40``
+``python tools/training_matches.py ../study-tree . --method qcsac --candidate-flags=--grad-norms``
+(an option that must leave training unchanged: its own columns are reported, not compared)
 
 The control is a commit from before benchmark versions were named (v2's, by omission);
 the candidate is told ``--benchmark v2`` (``--benchmark`` changes that), since a checkout
@@ -19,6 +21,7 @@ import argparse
 import csv
 import json
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -61,10 +64,17 @@ def main() -> int:
         default="v2",
         help="the candidate's --benchmark (default v2, the control's)",
     )
+    parser.add_argument(
+        "--candidate-flags",
+        default="",
+        metavar="FLAGS",
+        help="more train flags for the candidate alone, e.g. --candidate-flags=--grad-norms (default: none)",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         outs = [Path(tmp) / "control", Path(tmp) / "candidate"]
-        for tree, out, extra in zip((args.control, args.candidate), outs, ([], ["--benchmark", args.benchmark])):
+        candidate = ["--benchmark", args.benchmark, *shlex.split(args.candidate_flags)]
+        for tree, out, extra in zip((args.control, args.candidate), outs, ([], candidate)):
             train(tree.resolve(), out, args, extra)
         a, b = rows(outs[0] / "metrics.csv"), rows(outs[1] / "metrics.csv")
         common = sorted(set(a[0]) & set(b[0]))
@@ -72,6 +82,7 @@ def main() -> int:
         same_evals = evals(outs[0] / "eval.jsonl") == evals(outs[1] / "eval.jsonl")
         report = {
             "method": args.method,
+            "candidate_flags": args.candidate_flags,
             "episodes": args.episodes,
             "rows": [len(a), len(b)],
             "columns_compared": common,
