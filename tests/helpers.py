@@ -1,17 +1,19 @@
 """Helpers the tests share (imported as ``from helpers import …``; conftest.py only
 configures pytest): the env id, lossless-dataset and run-state comparisons, and a run's
-metrics without wall-clock time."""
+metrics without wall-clock time, and a scored run folder for the study's comparisons."""
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import qcsac
+from qcsac._io import file_digest
 from qcsac.demos import DemoDataset
 
 ENV_ID = qcsac.ENV_ID
@@ -74,3 +76,20 @@ def learner_batch(n: int, g: Any, obs_size: int, action_size: int = 2) -> Any:
         torch.rand(n, obs_size, generator=g) * 20,
         (torch.rand(n, generator=g) < 0.1).float(),
     )
+
+
+SCENARIOS = 20
+"""Test scenarios of a :func:`scored_run`'s score."""
+
+
+def scored_run(root: Path, name: str, successes: set[int], **score: object) -> Path:
+    """A run folder with a policy file and a score of SCENARIOS test scenarios (v2, eval seed 0)
+    that succeeds in ``successes``; ``score`` overrides the score's fields."""
+    folder = root / name
+    folder.mkdir(parents=True)
+    (folder / "policy.pt").write_bytes(name.encode())
+    outcomes = ["success" if i in successes else "collision" for i in range(SCENARIOS)]
+    data = {"benchmark": "v2", "eval_seed": 0, "episodes": SCENARIOS, "config_digest": "abc",
+            "policy_sha256": file_digest(folder / "policy.pt"), "episode_outcomes": outcomes} | score  # fmt: skip
+    (folder / f"test-eval-s0-n{SCENARIOS}.json").write_text(json.dumps(data))
+    return folder

@@ -10,22 +10,8 @@ from typing import Any
 
 import pytest
 
-from qcsac._io import file_digest
+from helpers import SCENARIOS, scored_run
 from qcsac.study.compare import main
-
-SCENARIOS = 20
-
-
-def scored_run(root: Path, name: str, successes: set[int], **score: object) -> Path:
-    """A run folder with a policy file and a score of SCENARIOS test scenarios (v2, eval seed 0)."""
-    folder = root / name
-    folder.mkdir()
-    (folder / "policy.pt").write_bytes(name.encode())
-    outcomes = ["success" if i in successes else "collision" for i in range(SCENARIOS)]
-    data = {"benchmark": "v2", "eval_seed": 0, "episodes": SCENARIOS, "config_digest": "abc",
-            "policy_sha256": file_digest(folder / "policy.pt"), "episode_outcomes": outcomes} | score  # fmt: skip
-    (folder / f"test-eval-s0-n{SCENARIOS}.json").write_text(json.dumps(data))
-    return folder
 
 
 def compare(tmp_path: Path, arms: dict[str, list[Path]], control: str, *extra: str) -> tuple[int, dict[str, Any]]:

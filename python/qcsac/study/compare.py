@@ -84,7 +84,7 @@ def _scenarios(score: dict[str, Any]) -> tuple[Any, ...]:
     return (recorded_benchmark(score), *(score.get(k) for k in SAME_SCENARIOS))
 
 
-def _check_same_scenarios(scored: dict[Path, dict[str, Any]]) -> str:
+def check_same_scenarios(scored: dict[Path, dict[str, Any]]) -> str:
     """The one benchmark version of all the scores; a :class:`UsageError` naming the first that differs."""
     first_path, first = next(iter(scored.items()))
     for path, score in scored.items():
@@ -184,7 +184,7 @@ def _main(argv: list[str] | None = None) -> int:
         arm, scores = load_arm(name, [Path(f) for f in folders], args.eval_seed, args.episodes, args.rescore)
         arms.append(arm)
         scored |= dict(zip(arm.runs, scores))
-    benchmark = _check_same_scenarios(scored)
+    benchmark = check_same_scenarios(scored)
     rows = compare(arms, args.control)
     print(f"benchmark {benchmark}, {args.episodes} test scenarios of evaluation seed {args.eval_seed}")
     print(markdown(rows), end="")
