@@ -5,6 +5,7 @@
   the sign test is the exact binomial (McNemar's exact test with one run a side).
 - The late slope of the held-out success: least squares over episodes 2,000–3,000 per
   run, Student's t interval over runs.
+- A difference of means over runs: Welch's t interval.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 
 from qcsac.study.records import CurvePoint, RunRecord
 from qcsac.study.report import late_slopes, paired_tests
-from qcsac.study.stats import mean_interval, paired_over_scenarios, sign_test, slope
+from qcsac.study.stats import mean_interval, paired_over_scenarios, sign_test, slope, welch_interval
 
 
 def test_the_sign_test_is_the_exact_binomial() -> None:
@@ -97,3 +98,15 @@ def test_paired_tests_take_the_papers_pairs_whose_runs_are_all_scored() -> None:
     (pair,) = paired_tests(groups)
     assert (pair["better"], pair["than"]) == ("QC-SAC", "SAC")
     assert pair["difference"] == pytest.approx(0.5) and (pair["wins"], pair["losses"]) == (3, 1)
+
+
+def test_welch_interval_by_hand() -> None:
+    # Equal sizes and variances: Welch's df is 2(n − 1) and its interval Student's pooled one.
+    result = welch_interval([0.5, 0.6, 0.7], [0.2, 0.3, 0.4])
+    se = math.sqrt(0.01 / 3 + 0.01 / 3)
+    assert result["difference"] == pytest.approx(0.3) and result["df"] == pytest.approx(4.0)
+    assert result["ci95"] == pytest.approx([0.3 - 2.7764451051977987 * se, 0.3 + 2.7764451051977987 * se])
+    # No spread on either side: the interval is the point.
+    assert welch_interval([0.5, 0.5], [0.25, 0.25])["ci95"] == [0.25, 0.25]
+    with pytest.raises(ValueError, match="at least 2 runs a side"):
+        welch_interval([0.5], [0.2, 0.3])

@@ -14,11 +14,13 @@ each side as glob patterns relative to the file's folder::
                      "control": ["../../study-v2/runs/sac-s*-5a8727"]}]}
 
 Per condition: the margin (the arm's mean test success minus the control's, in points) with
-two intervals, rliable's stratified bootstrap over runs (three or more a side: it carries
-the seed-to-seed variance) and the paired bootstrap over the shared test scenarios
-(:func:`~qcsac.study.stats.paired_over_scenarios`: the power of 500 pairs, conditional on
-these runs), the sign test and the probability of improvement. A condition whose patterns
-match no run yet is listed as not run, so the figure shows the whole plan as it fills in.
+two intervals, Welch's t interval over runs (two or more a side: it carries the seed-to-seed
+variance, and unlike a percentile bootstrap it keeps its 95% at three runs a side) and the
+paired bootstrap over the shared test scenarios
+(:func:`~qcsac.study.stats.paired_over_scenarios`: the power of 500 pairs, but conditional
+on these runs), the sign test and rliable's probability of improvement (three runs a side).
+A matched run folder not scored yet is left out with a warning; a condition with no scored
+run on a side is listed as not run, so the figure shows the whole plan as it fills in.
 Every score must be of the same test scenarios (as ``qcsac.study.compare`` checks).
 """
 
@@ -32,13 +34,13 @@ from typing import Any
 import numpy as np
 
 from qcsac._cli import Parser, UsageError, run
-from qcsac._io import write_json
+from qcsac._io import warn, write_json
 from qcsac.extras import require
-from qcsac.run_folder import read_json
+from qcsac.run_folder import read_json, score_file_name
 from qcsac.scoring import TEST_EPISODES
 from qcsac.sim import BENCHMARKS
 from qcsac.study.compare import check_same_scenarios, load_arm
-from qcsac.study.stats import MIN_RUNS, improvement_probability, interval_estimates, paired_over_scenarios
+from qcsac.study.stats import MIN_RUNS, improvement_probability, paired_over_scenarios, welch_interval
 
 PROG = "python -m qcsac.study.margin"
 SIDES = ("arm", "control")
@@ -55,16 +57,22 @@ class Condition:
     base: Path
     """The conditions file's folder, which the patterns are relative to."""
 
-    @property
-    def ran(self) -> bool:
-        return bool(self.arm) and bool(self.control)
-
 
 def _folders(patterns: Any, base: Path, where: str) -> tuple[Path, ...]:
     if not isinstance(patterns, list) or not all(isinstance(p, str) and p for p in patterns):
         raise UsageError(f"{where}: a list of run-folder glob patterns is needed")
-    found = {p for pattern in patterns for p in base.glob(pattern) if p.is_dir()}
-    return tuple(sorted(found))
+    found: dict[Path, Path] = {}  # one entry per folder, however it is spelled
+    for pattern in patterns:
+        if Path(pattern).is_absolute():
+            raise UsageError(f"{where}: {pattern!r} is absolute; patterns are relative to the conditions file's folder")
+        try:
+            matches = sorted(base.glob(pattern))
+        except ValueError as err:
+            raise UsageError(f"{where}: {pattern!r} is not a glob pattern ({err})") from None
+        for p in matches:
+            if p.is_dir():
+                found.setdefault(p.resolve(), p)
+    return tuple(sorted(found.values()))
 
 
 def read_conditions(path: Path) -> tuple[dict[str, str], list[Condition]]:
@@ -85,7 +93,7 @@ def read_conditions(path: Path) -> tuple[dict[str, str], list[Condition]]:
         if missing:
             raise UsageError(f"{where}: no {' or '.join(repr(m) for m in missing)} run patterns")
         sides = {side: _folders(entry[side], path.parent, f"{where}, {side!r}") for side in SIDES}
-        overlap = set(sides["arm"]) & set(sides["control"])
+        overlap = {p.resolve() for p in sides["arm"]} & {p.resolve() for p in sides["control"]}
         if overlap:
             raise UsageError(f"{where}: {min(overlap)} is on both sides")
         conditions.append(
@@ -96,34 +104,30 @@ def read_conditions(path: Path) -> tuple[dict[str, str], list[Condition]]:
     return names, conditions
 
 
-def difference_over_runs(arm: list[float], control: list[float], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
-    """The difference of the mean success rates with rliable's stratified-bootstrap 95%
-    interval over both sets of runs (each resampled on its own; seeded)."""
-    if min(len(arm), len(control)) < MIN_RUNS:
-        raise ValueError(f"an interval over runs needs {MIN_RUNS} runs a side, got {len(arm)} and {len(control)}")
-    column = {side: np.asarray(rates, dtype=np.float64).reshape(-1, 1) for side, rates in zip(SIDES, (arm, control))}
-    pair = {"pair": (column["arm"], column["control"])}
-    point, ci = interval_estimates(pair, lambda x, y: np.mean(x) - np.mean(y), reps, seed)
-    return {"difference": float(point["pair"]), "ci95": [float(v) for v in np.ravel(ci["pair"])]}
-
-
 def margin(
     condition: Condition, eval_seed: int, episodes: int, rescore: str | None
 ) -> tuple[dict[str, Any], dict[Path, Any]]:
     """One condition's row, and the scores it read (by run folder)."""
     runs = {side: [os.path.relpath(p, condition.base) for p in getattr(condition, side)] for side in SIDES}
     row: dict[str, Any] = {"name": condition.name, "group": condition.group, "runs": runs}
-    if not condition.ran:
+    name = score_file_name(eval_seed, episodes, rescore)
+    scored = {side: [p for p in getattr(condition, side) if (p / name).exists()] for side in SIDES}
+    unscored = [os.path.relpath(p, condition.base) for side in SIDES for p in getattr(condition, side)
+                if p not in scored[side]]  # fmt: skip
+    for run_ in unscored:
+        warn(f"condition {condition.name!r}: {run_} has no {name} yet; left out")
+    row["unscored"] = unscored
+    if not (scored["arm"] and scored["control"]):
         return row | {"ran": False}, {}
-    arm, arm_scores = load_arm("arm", list(condition.arm), eval_seed, episodes, rescore)
-    control, control_scores = load_arm("control", list(condition.control), eval_seed, episodes, rescore)
+    arm, arm_scores = load_arm("arm", scored["arm"], eval_seed, episodes, rescore)
+    control, control_scores = load_arm("control", scored["control"], eval_seed, episodes, rescore)
     enough = min(len(arm.rates), len(control.rates)) >= MIN_RUNS
     row |= {
         "ran": True,
         "success_per_run": {"arm": arm.rates, "control": control.rates},
         "mean": {"arm": float(np.mean(arm.rates)), "control": float(np.mean(control.rates))},
         "margin": float(np.mean(arm.rates) - np.mean(control.rates)),
-        "over_runs": difference_over_runs(arm.rates, control.rates) if enough else None,
+        "over_runs": welch_interval(arm.rates, control.rates) if min(len(arm.rates), len(control.rates)) >= 2 else None,
         "improvement": improvement_probability(arm.rates, control.rates) if enough else None,
         "paired": paired_over_scenarios(arm.won, control.won),
     }
@@ -138,7 +142,7 @@ def markdown(names: dict[str, str], rows: list[dict[str, Any]]) -> str:
     """The margins as a Markdown table (points; intervals 95%)."""
     a, c = names["arm"], names["control"]
     head = ["condition", f"runs ({a} / {c})", f"mean {a}", f"mean {c}", "margin, points",
-            "[95% CI over runs]", "[95% CI over scenarios]", "scenarios won / lost", "sign test p",
+            "[95% CI over runs, Welch]", "[95% CI over scenarios]", "scenarios won / lost", "sign test p",
             f"P({a} > {c})"]  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -164,8 +168,9 @@ def markdown(names: dict[str, str], rows: list[dict[str, Any]]) -> str:
 
 
 def plot_margins(names: dict[str, str], rows: list[dict[str, Any]], out: Path, title: str) -> None:
-    """A forest plot: per condition the margin (dot), its interval over runs (thin line) and
-    over scenarios (thick bar), grouped; conditions not run yet are listed in grey."""
+    """A forest plot: per condition the margin (dot), its interval over runs (the wide bar:
+    the answer to "would other seeds agree") and over the shared scenarios (the thin line with
+    caps: these runs only), grouped; conditions not run yet are listed in grey."""
     matplotlib = require("matplotlib", "study", "the margin figure")
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -191,16 +196,16 @@ def plot_margins(names: dict[str, str], rows: list[dict[str, Any]], out: Path, t
         m, p, over = 100 * r["margin"], [100 * v for v in r["paired"]["ci95"]], r["over_runs"]
         if over is not None:
             lo, hi = (100 * v for v in over["ci95"])
-            ax.plot([lo, hi], [y, y], color="tab:blue", linewidth=1.2, label="95% CI over runs")
+            ax.plot([lo, hi], [y, y], color="tab:blue", linewidth=7, alpha=0.35, solid_capstyle="butt",
+                    label="95% CI over runs (Welch's t)")  # fmt: skip
             reach += [lo, hi]
-        ax.plot(p, [y, y], color="tab:orange", linewidth=6, alpha=0.8, solid_capstyle="butt",
-                label="95% CI over the shared test scenarios (paired)")  # fmt: skip
-        ax.plot([m], [y], "o", color="black", markersize=5)
+        ax.errorbar([m], [y], xerr=[[m - p[0]], [p[1] - m]], fmt="o", color="black", markersize=5, capsize=4,
+                    linewidth=1.2, label="95% CI over the shared test scenarios (paired; these runs only)")  # fmt: skip
         runs = r["success_per_run"]
         imp = r["improvement"]
         note = f"{len(runs['arm'])} / {len(runs['control'])} runs"
         if imp is not None:
-            note += f", P(>) {imp['probability']:.2f}"
+            note += f", P(>) {imp['probability']:.2f} [{imp['ci95'][0]:.2f}, {imp['ci95'][1]:.2f}]"
         ax.annotate(note, (1.0, y), xycoords=("axes fraction", "data"), xytext=(6, 0), textcoords="offset points",
                     va="center", fontsize=8, color="0.3")  # fmt: skip
         reach += p
@@ -226,7 +231,7 @@ def plot_margins(names: dict[str, str], rows: list[dict[str, Any]], out: Path, t
 def _written_here(path: Path) -> bool:
     try:
         return bool(read_json(path).get("written_by") == PROG)
-    except (UsageError, ValueError, AttributeError):
+    except (OSError, ValueError, AttributeError):
         return False
 
 

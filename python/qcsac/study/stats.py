@@ -153,3 +153,21 @@ def mean_interval(values: list[float]) -> dict[str, Any]:
     v = np.asarray(values, dtype=np.float64)
     half = float(t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
     return {"mean": float(v.mean()), "ci95": [float(v.mean() - half), float(v.mean() + half)], "runs": len(v)}
+
+
+def welch_interval(x: list[float], y: list[float]) -> dict[str, Any]:
+    """mean(x) − mean(y) with Welch's t 95% interval (unequal variances, Welch–Satterthwaite
+    degrees of freedom; two or more values a side). With three runs a side a percentile
+    bootstrap over runs covers the true difference far less often than 95% (it ignores the
+    t quantile and shrinks the variance by (n − 1)/n); Welch's interval does not."""
+    if min(len(x), len(y)) < 2:
+        raise ValueError(f"a difference's interval over runs needs at least 2 runs a side, got {len(x)} and {len(y)}")
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    d = float(a.mean() - b.mean())
+    if va + vb == 0:
+        return {"difference": d, "ci95": [d, d], "df": None, "runs": [len(a), len(b)]}
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    t = require("scipy.stats", "study", "Welch's t interval").t
+    half = float(t.ppf(0.975, df) * math.sqrt(va + vb))
+    return {"difference": d, "ci95": [d - half, d + half], "df": float(df), "runs": [len(a), len(b)]}
