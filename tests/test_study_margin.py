@@ -9,10 +9,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from scipy import stats as scipy_stats
 
 from helpers import SCENARIOS, scored_run
 from qcsac.study.margin import main
+
+scipy_stats = pytest.importorskip("scipy.stats")  # the study extra, as the margin's interval needs it
 
 
 def conditions_file(folder: Path, conditions: list[dict[str, Any]]) -> Path:
