@@ -94,10 +94,19 @@ def test_paired_tests_take_the_papers_pairs_whose_runs_are_all_scored() -> None:
         "QC-SAC": [record("q0", 10, {}, win), record("q1", 10, {}, win)],
         "SAC": [record("s0", 10, {}, lose)],
         "BC": [record("b0", 10, {}, win), record("b1", 10, {}, None)],  # one unscored: no pair
+        "SAC + QNfD + SDDU": [record("sq0", 10, {}, lose), record("sq1", 10, {}, win)],
     }
-    (pair,) = paired_tests(groups)
-    assert (pair["better"], pair["than"]) == ("QC-SAC", "SAC")
-    assert pair["difference"] == pytest.approx(0.5) and (pair["wins"], pair["losses"]) == (3, 1)
+    pairs = paired_tests(groups)
+    # In the paper's order: Table I's pair, then Fig. 7b's lift, then QC-SAC over the lifted SAC.
+    assert [(p["better"], p["than"]) for p in pairs] == [
+        ("QC-SAC", "SAC"), ("SAC + QNfD + SDDU", "SAC"), ("QC-SAC", "SAC + QNfD + SDDU")
+    ]  # fmt: skip
+    assert pairs[0]["difference"] == pytest.approx(0.5) and (pairs[0]["wins"], pairs[0]["losses"]) == (3, 1)
+    # Per scenario the lifted SAC's fraction is 1/2 everywhere: +1/2 on 0–2 and −1/2 on 3, against QC-SAC.
+    assert pairs[2]["difference"] == pytest.approx((3 * 0.5 - 0.5) / 4) and (pairs[2]["wins"], pairs[2]["losses"]) == (
+        3,
+        1,
+    )
 
 
 def test_welch_interval_by_hand() -> None:

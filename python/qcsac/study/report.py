@@ -69,11 +69,17 @@ COMPARISONS = (
     ("QC-SAC", "QC-SAC w/o SDDU"),
     ("QC-SAC", "QC-SAC w/o QNfD"),
     ("QC-SAC", "QC-SAC w/o QNfD, SDDU"),
+    ("QC-SAC w/o SDDU", "QC-SAC w/o QNfD"),
     ("SAC + QNfD + SDDU", "SAC"),
     ("BC-SAC + QNfD + SDDU", "BC-SAC"),
     ("BC + SDDU", "BC"),
+    ("QC-SAC", "SAC + QNfD + SDDU"),
+    ("QC-SAC", "BC-SAC + QNfD + SDDU"),
 )
-"""The paper's claims as pairs: the first is claimed better than the second (Table I, Fig. 7b, 7c)."""
+"""The paper's claims as pairs: the first is claimed better than the second. Table I; Fig. 7c
+(each element's removal hurts, QNfD's most); Fig. 7b (QNfD and SDDU lift each baseline
+slightly, and it "still records significantly lower rewards compared to the proposed
+QC-SAC": QCO is what the baselines lack)."""
 ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in names))
 LATE = (2000, 3000)
 """The episodes over which the held-out success slope is taken: the paper says QC-SAC
