@@ -119,11 +119,13 @@ def compare(arms: list[Arm], control: str) -> list[dict[str, Any]]:
     return rows
 
 
-def _pct(x: float) -> str:
+def percent(x: float) -> str:
+    """A rate as a table cell: 0.498 → "49.8%"."""
     return f"{100 * x:.1f}%"
 
 
-def _ci(point: float, ci: list[float], scale: float = 100.0, digits: int = 1, signed: bool = False) -> str:
+def with_interval(point: float, ci: list[float], scale: float = 100.0, digits: int = 1, signed: bool = False) -> str:
+    """A figure and its interval as a table cell: "+2.2 [+0.8, +3.7]"."""
     f = f"{{:{'+' if signed else ''}.{digits}f}}"
     return f"{f.format(scale * point)} [{f.format(scale * ci[0])}, {f.format(scale * ci[1])}]"
 
@@ -134,16 +136,16 @@ def markdown(rows: list[dict[str, Any]]) -> str:
             "paired Δ vs control, points [95% CI over scenarios]", "scenarios won / lost", "sign test p"]  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        iqm = "–" if r["iqm"] is None else _ci(r["iqm"]["iqm"], r["iqm"]["ci95"])
+        iqm = "–" if r["iqm"] is None else with_interval(r["iqm"]["iqm"], r["iqm"]["ci95"])
         paired, imp = r.get("paired"), r.get("improvement")
         cells = [
             r["arm"],
             str(len(r["runs"])),
-            " ".join(_pct(x) for x in r["success_per_run"]),
-            _pct(r["mean"]),
+            " ".join(percent(x) for x in r["success_per_run"]),
+            percent(r["mean"]),
             iqm,
-            "–" if imp is None else _ci(imp["probability"], imp["ci95"], 1.0, 2),
-            "(control)" if paired is None else _ci(paired["difference"], paired["ci95"], signed=True),
+            "–" if imp is None else with_interval(imp["probability"], imp["ci95"], 1.0, 2),
+            "(control)" if paired is None else with_interval(paired["difference"], paired["ci95"], signed=True),
             "–" if paired is None else f"{paired['wins']} / {paired['losses']}",
             "–" if paired is None else f"{paired['sign_test_p']:.2g}",
         ]

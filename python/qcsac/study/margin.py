@@ -39,8 +39,8 @@ from qcsac.extras import require
 from qcsac.run_folder import read_json, score_file_name
 from qcsac.scoring import TEST_EPISODES
 from qcsac.sim import BENCHMARKS
-from qcsac.study.compare import check_same_scenarios, load_arm
-from qcsac.study.stats import MIN_RUNS, improvement_probability, paired_over_scenarios, welch_interval
+from qcsac.study.compare import check_same_scenarios, compare, load_arm, percent, with_interval
+from qcsac.study.stats import welch_interval
 
 PROG = "python -m qcsac.study.margin"
 SIDES = ("arm", "control")
@@ -108,12 +108,15 @@ def margin(
     condition: Condition, eval_seed: int, episodes: int, rescore: str | None
 ) -> tuple[dict[str, Any], dict[Path, Any]]:
     """One condition's row, and the scores it read (by run folder)."""
-    runs = {side: [os.path.relpath(p, condition.base) for p in getattr(condition, side)] for side in SIDES}
+
+    def shown(p: Path) -> str:  # as the conditions file names it
+        return os.path.relpath(p, condition.base)
+
+    runs = {side: [shown(p) for p in getattr(condition, side)] for side in SIDES}
     row: dict[str, Any] = {"name": condition.name, "group": condition.group, "runs": runs}
     name = score_file_name(eval_seed, episodes, rescore)
     scored = {side: [p for p in getattr(condition, side) if (p / name).exists()] for side in SIDES}
-    unscored = [os.path.relpath(p, condition.base) for side in SIDES for p in getattr(condition, side)
-                if p not in scored[side]]  # fmt: skip
+    unscored = [shown(p) for side in SIDES for p in getattr(condition, side) if p not in scored[side]]
     for run_ in unscored:
         warn(f"condition {condition.name!r}: {run_} has no {name} yet; left out")
     row["unscored"] = unscored
@@ -121,15 +124,15 @@ def margin(
         return row | {"ran": False}, {}
     arm, arm_scores = load_arm("arm", scored["arm"], eval_seed, episodes, rescore)
     control, control_scores = load_arm("control", scored["control"], eval_seed, episodes, rescore)
-    enough = min(len(arm.rates), len(control.rates)) >= MIN_RUNS
+    against = compare([arm, control], control.name)[0]  # the arm's row: P(improvement) and the paired test
     row |= {
         "ran": True,
         "success_per_run": {"arm": arm.rates, "control": control.rates},
         "mean": {"arm": float(np.mean(arm.rates)), "control": float(np.mean(control.rates))},
         "margin": float(np.mean(arm.rates) - np.mean(control.rates)),
         "over_runs": welch_interval(arm.rates, control.rates) if min(len(arm.rates), len(control.rates)) >= 2 else None,
-        "improvement": improvement_probability(arm.rates, control.rates) if enough else None,
-        "paired": paired_over_scenarios(arm.won, control.won),
+        "improvement": against["improvement"],
+        "paired": against["paired"],
     }
     return row, dict(zip(arm.runs, arm_scores)) | dict(zip(control.runs, control_scores))
 
@@ -154,14 +157,14 @@ def markdown(names: dict[str, str], rows: list[dict[str, Any]]) -> str:
         cells = [
             r["name"],
             f"{len(runs['arm'])} / {len(runs['control'])}",
-            f"{100 * r['mean']['arm']:.1f}%",
-            f"{100 * r['mean']['control']:.1f}%",
+            percent(r["mean"]["arm"]),
+            percent(r["mean"]["control"]),
             _points(r["margin"]),
             "–" if over is None else f"[{_points(over['ci95'][0])}, {_points(over['ci95'][1])}]",
             f"[{_points(p['ci95'][0])}, {_points(p['ci95'][1])}]",
             f"{p['wins']} / {p['losses']}",
             f"{p['sign_test_p']:.2g}",
-            "–" if imp is None else f"{imp['probability']:.2f} [{imp['ci95'][0]:.2f}, {imp['ci95'][1]:.2f}]",
+            "–" if imp is None else with_interval(imp["probability"], imp["ci95"], 1.0, 2),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
