@@ -10,7 +10,10 @@ the file :func:`~qcsac.run_folder.score_file_name` names. Per arm: every run's t
 their mean and interquartile mean with rliable's interval over runs; against the control:
 rliable's probability of improvement over runs and the per-scenario paired test
 (:func:`~qcsac.study.stats.paired_over_scenarios`: the scenarios are the same for every run,
-so pairing them has the power that three to five runs lack). Scores of other scenarios,
+so pairing them has the power that three to five runs lack). With ``--held-out FIRST LAST``,
+also how fast each arm learned (:mod:`qcsac.study.learning`: each run's first training
+success and its mean held-out success over those training episodes, the arm's difference
+from the control with Welch's interval over runs). Scores of other scenarios,
 another benchmark version or a policy trained on since are refused, naming the file.
 """
 
@@ -27,7 +30,7 @@ from qcsac._io import file_digest, write_json
 from qcsac.run_folder import POLICY, read_json, score_file_name
 from qcsac.scoring import TEST_EPISODES
 from qcsac.sim import BENCHMARKS, recorded_benchmark
-from qcsac.study import report
+from qcsac.study import learning, report
 from qcsac.study.stats import MIN_RUNS, improvement_probability, iqm_interval, paired_over_scenarios
 
 PROG = "python -m qcsac.study.compare"
@@ -96,10 +99,12 @@ def check_same_scenarios(scored: dict[Path, dict[str, Any]]) -> str:
     return recorded_benchmark(first)
 
 
-def compare(arms: list[Arm], control: str) -> list[dict[str, Any]]:
+def compare(arms: list[Arm], control: str, held_out: tuple[int, int] | None = None) -> list[dict[str, Any]]:
     """Each arm's numbers, and against the control arm (none for the control itself) its
-    probability of improvement (three or more runs a side) and the paired test."""
+    probability of improvement (three or more runs a side) and the paired test; given a
+    ``held_out`` window of training episodes, also each arm's learning speed over it."""
     base = next(a for a in arms if a.name == control)
+    base_speed = None if held_out is None else learning.arm_learning(base.runs, held_out, None)
     rows = []
     for arm in arms:
         rates = arm.rates
@@ -115,6 +120,9 @@ def compare(arms: list[Arm], control: str) -> list[dict[str, Any]]:
             row["against"] = control
             row["improvement"] = improvement_probability(rates, base.rates) if enough else None
             row["paired"] = paired_over_scenarios(arm.won, base.won)
+        if held_out is not None and base_speed is not None:
+            versus = None if arm is base else [x for x in base_speed["held_out_per_run"] if x is not None]
+            row["learning"] = learning.arm_learning(arm.runs, held_out, versus)
         rows.append(row)
     return rows
 
@@ -162,8 +170,13 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the scores (default 0)")
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help=f"test scenarios (default {TEST_EPISODES})")
     parser.add_argument("--rescore", choices=BENCHMARKS, help="compare the runs' re-scores on this version instead")
+    parser.add_argument("--held-out", type=int, nargs=2, metavar=("FIRST", "LAST"),
+                        help="also report learning speed: first training success, mean held-out success over these "
+                        "training episodes (both included)")  # fmt: skip
     parser.add_argument("--json", type=Path, help="also write the numbers here (never over a file)")
     args = parser.parse_args(argv)
+    if args.held_out is not None and not 0 <= args.held_out[0] <= args.held_out[1]:
+        parser.error(f"--held-out {args.held_out[0]} {args.held_out[1]}: FIRST must be at least 0 and at most LAST")
     names = [a[0] for a in args.arm]
     if any(len(a) < 2 for a in args.arm):
         parser.error("each --arm takes a name and at least one run folder")
@@ -187,9 +200,13 @@ def _main(argv: list[str] | None = None) -> int:
         arms.append(arm)
         scored |= dict(zip(arm.runs, scores))
     benchmark = check_same_scenarios(scored)
-    rows = compare(arms, args.control)
+    window = None if args.held_out is None else (args.held_out[0], args.held_out[1])
+    rows = compare(arms, args.control, window)
     print(f"benchmark {benchmark}, {args.episodes} test scenarios of evaluation seed {args.eval_seed}")
     print(markdown(rows), end="")
+    if window is not None:
+        print("\nHow fast each arm learned (its training runs' own files):\n")
+        print(learning.markdown(rows), end="")
     if args.json is not None:
         write_json(args.json, {"benchmark": benchmark, "eval_seed": args.eval_seed, "episodes": args.episodes,
                                "control": args.control, "arms": rows})  # fmt: skip
