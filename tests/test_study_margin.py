@@ -49,13 +49,14 @@ def test_margins_by_hand(
         {"name": "A", "group": "demos", "arm": ["../runs/qcsac-s?"], "control": ["../runs/sac-s*"]},
         {"name": "B", "group": "demos", "arm": ["../runs/qcsac-b-s*"], "control": ["../runs/sac-s0"]},
         {"name": "C", "group": "budget", "arm": ["../runs/none-*"], "control": ["../runs/sac-s*"]},
+        {"name": "D", "group": "budget", "arm": ["../runs/none-*"], "control": ["../runs/nor-*"]},
     ])  # fmt: skip
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)  # patterns are the file's, not the working directory's
     code, result = margin(path, tmp_path / "margin.json", "--plot", str(tmp_path / "margin.png"))
     assert code == 0
-    a, b, c = result["conditions"]
+    a, b, c, d = result["conditions"]
     assert a["success_per_run"] == {"arm": [0.5, 0.5, 0.6, 0.4], "control": [0.25, 0.30, 0.35]}
     assert a["margin"] == pytest.approx(0.2)
     # Pairing gives the same difference: per scenario 0 on 0–4, 1/3 on 5, 2/3 on 6, 1 on 7,
@@ -74,7 +75,9 @@ def test_margins_by_hand(
     assert c["ran"] is False and c["runs"]["arm"] == []
     table = capsys.readouterr().out
     low, high = 100 * (0.2 - half), 100 * (0.2 + half)
-    assert f"| A | 4 / 3 | 50.0% | 30.0% | +20.0 | [{low:+.1f}, {high:+.1f}] |" in table and "| C | not run |" in table
+    assert f"| A | 4 / 3 | 50.0% | 30.0% | +20.0 | [{low:+.1f}, {high:+.1f}] |" in table
+    assert "| C | QC-SAC not run yet (SAC: 3 scored) |" in table
+    assert "| D | not run yet |" in table and d["ran"] is False
     assert (tmp_path / "margin.png").stat().st_size > 10_000
     # Its own file is rewritten on the next call (the figures follow the runs).
     assert margin(path, tmp_path / "margin.json")[0] == 0

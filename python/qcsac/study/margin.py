@@ -141,6 +141,16 @@ def _points(x: float) -> str:
     return f"{100 * x:+.1f}"
 
 
+def _not_run(names: dict[str, str], row: dict[str, Any]) -> str:
+    """What a condition not run yet lacks: "not run yet", or the side with no scored run and the other's count."""
+    scored = {side: [run_ for run_ in row["runs"][side] if run_ not in row["unscored"]] for side in SIDES}
+    missing = [side for side in SIDES if not scored[side]]
+    if len(missing) == len(SIDES):
+        return "not run yet"
+    present = next(side for side in SIDES if scored[side])
+    return f"{names[missing[0]]} not run yet ({names[present]}: {len(scored[present])} scored)"
+
+
 def markdown(names: dict[str, str], rows: list[dict[str, Any]]) -> str:
     """The margins as a Markdown table (points; intervals 95%)."""
     a, c = names["arm"], names["control"]
@@ -150,7 +160,7 @@ def markdown(names: dict[str, str], rows: list[dict[str, Any]]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         if not r["ran"]:
-            lines.append(f"| {r['name']} | not run | " + " | ".join(["–"] * (len(head) - 2)) + " |")
+            lines.append(f"| {r['name']} | {_not_run(names, r)} | " + " | ".join(["–"] * (len(head) - 2)) + " |")
             continue
         runs, p, imp = r["success_per_run"], r["paired"], r["improvement"]
         over = r["over_runs"]
@@ -194,7 +204,8 @@ def plot_margins(names: dict[str, str], rows: list[dict[str, Any]], out: Path, t
     for r in rows:
         y = ys[r["name"]]
         if not r["ran"]:
-            ax.text(0, y, "  not run yet", va="center", ha="left", color="0.55", fontsize=9)
+            ax.text(0, y, _not_run(names, r), va="center", ha="center", color="0.55", fontsize=9,
+                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 1}, zorder=5)  # over the zero line
             continue
         m, p, over = 100 * r["margin"], [100 * v for v in r["paired"]["ci95"]], r["over_runs"]
         if over is not None:
