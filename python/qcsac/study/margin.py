@@ -204,8 +204,17 @@ def plot_margins(names: dict[str, str], rows: list[dict[str, Any]], out: Path, t
     for r in rows:
         y = ys[r["name"]]
         if not r["ran"]:
-            ax.text(0, y, _not_run(names, r), va="center", ha="center", color="0.55", fontsize=9,
-                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 1}, zorder=5)  # over the zero line
+            ax.text(
+                0,
+                y,
+                _not_run(names, r),
+                va="center",
+                ha="center",
+                color="0.55",
+                fontsize=9,
+                bbox={"facecolor": "white", "edgecolor": "none", "pad": 1},
+                zorder=5,
+            )  # over the zero line
             continue
         m, p, over = 100 * r["margin"], [100 * v for v in r["paired"]["ci95"]], r["over_runs"]
         if over is not None:
