@@ -104,7 +104,9 @@ def compare(arms: list[Arm], control: str, held_out: tuple[int, int] | None = No
     probability of improvement (three or more runs a side) and the paired test; given a
     ``held_out`` window of training episodes, also each arm's learning speed over it."""
     base = next(a for a in arms if a.name == control)
-    base_speed = None if held_out is None else learning.arm_learning(base.runs, held_out, None)
+    base_held: list[float] = []  # the control's per-run held-out success over the window, where it has one
+    if held_out is not None:
+        base_held = [x for x in (learning.held_out(f, held_out) for f in base.runs) if x is not None]
     rows = []
     for arm in arms:
         rates = arm.rates
@@ -120,9 +122,8 @@ def compare(arms: list[Arm], control: str, held_out: tuple[int, int] | None = No
             row["against"] = control
             row["improvement"] = improvement_probability(rates, base.rates) if enough else None
             row["paired"] = paired_over_scenarios(arm.won, base.won)
-        if held_out is not None and base_speed is not None:
-            versus = None if arm is base else [x for x in base_speed["held_out_per_run"] if x is not None]
-            row["learning"] = learning.arm_learning(arm.runs, held_out, versus)
+        if held_out is not None:
+            row["learning"] = learning.arm_learning(arm.runs, held_out, None if arm is base else base_held)
         rows.append(row)
     return rows
 
