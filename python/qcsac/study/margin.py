@@ -120,6 +120,7 @@ def margin(
     for run_ in unscored:
         warn(f"condition {condition.name!r}: {run_} has no {name} yet; left out")
     row["unscored"] = unscored
+    row["scored"] = {side: len(scored[side]) for side in SIDES}
     if not (scored["arm"] and scored["control"]):
         return row | {"ran": False}, {}
     arm, arm_scores = load_arm("arm", scored["arm"], eval_seed, episodes, rescore)
@@ -143,12 +144,12 @@ def _points(x: float) -> str:
 
 def _not_run(names: dict[str, str], row: dict[str, Any]) -> str:
     """What a condition not run yet lacks: "not run yet", or the side with no scored run and the other's count."""
-    scored = {side: [run_ for run_ in row["runs"][side] if run_ not in row["unscored"]] for side in SIDES}
+    scored = row["scored"]
     missing = [side for side in SIDES if not scored[side]]
     if len(missing) == len(SIDES):
         return "not run yet"
     present = next(side for side in SIDES if scored[side])
-    return f"{names[missing[0]]} not run yet ({names[present]}: {len(scored[present])} scored)"
+    return f"{names[missing[0]]} not run yet ({names[present]}: {scored[present]} scored)"
 
 
 def markdown(names: dict[str, str], rows: list[dict[str, Any]]) -> str:
