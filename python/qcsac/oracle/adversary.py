@@ -22,92 +22,38 @@ replayed) and of every success a candidate met on the way.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac.oracle.adversary_spaces import AdversarySettings, LaneSpace, RichSpace, SearchDriver, Space
 from qcsac.oracle.labels import Label, play_labels
 from qcsac.oracle.replay import roll_out
-from qcsac.oracle.steering import Steering, counter_steer
-from qcsac.sim import Obs, Outcome, episode_steps, full_config
+from qcsac.sim import Outcome, episode_steps, full_config
+
+__all__ = [
+    "AdversarySettings",
+    "Found",
+    "LaneSpace",
+    "SearchDriver",
+    "Space",
+    "audit",
+    "oracle_returns",
+    "search",
+    "summary",
+]
 
 STARTS = ("pass", "start")
-"""Where the search takes over from the oracle's course: once past the last obstacle, or from the first step."""
-BRAKE = -0.3
-"""Hardest pedal of the speed law: about threshold braking on this road (harder locks the wheels)."""
-LANE_GAIN = 0.04
-"""Road-wheel angle per metre of lane error of the lane-holding law [rad/m] (the scripted audit's)."""
-SPEED_GAIN = 0.3
-"""Pedal per m/s of speed error of the speed law."""
-
-
-@dataclass(frozen=True)
-class AdversarySettings:
-    """The search budget per scenario and start."""
-
-    candidates: int = 64
-    """Candidates per scenario and iteration."""
-    iterations: int = 12
-    """Iterations."""
-    elite_fraction: float = 0.125
-    """Share of the candidates whose mean and spread the next iteration samples from."""
-    segment_steps: int = 10
-    """Control steps per segment (0.5 s: a weave of period 1 s is two segments)."""
-    initial_wheel_std: float = math.radians(3.0)
-    """Initial spread of the road-wheel angle offsets [rad]."""
-    initial_speed_std: float = 4.0
-    """Initial spread of the speed targets [m/s]."""
-    initial_lane_std: float = 2.0
-    """Initial spread of the lane target [m]."""
-    min_wheel_std: float = math.radians(0.3)
-    """Floor of the angle spread [rad]."""
-    min_speed_std: float = 0.5
-    """Floor of the speed spread [m/s]."""
-    seed: int = 0
-    """Seeds the candidates' draws."""
-
-    def to_dict(self) -> dict[str, Any]:
-        """The settings as JSON-ready values."""
-        return {k: float(v) if isinstance(v, float) else v for k, v in self.__dict__.items()}
-
-
-class SearchDriver:
-    """Row i replays ``plans[i]`` until step ``takeover[i]``, then drives the law with ``theta[i]``:
-    [lane target, then per segment a road-wheel offset and a speed target]."""
-
-    def __init__(
-        self,
-        plans: list[NDArray[np.float32]],
-        takeover: NDArray[np.int64],
-        theta: NDArray[np.float64],
-        segment_steps: int,
-        config: dict[str, Any],
-    ) -> None:
-        self.plans, self.takeover, self.theta, self.segment_steps = plans, takeover, theta, segment_steps
-        self.segments = (theta.shape[1] - 1) // 2
-        self.steering = Steering.of(config)
-        self.lane = float(config["road"]["lane_width"]) * (int(config["road"]["lanes"]) - 1) / 2.0
-
-    def __call__(self, obs: NDArray[np.float32], t: int) -> NDArray[np.float32]:
-        """The actions of every row at step ``t``."""
-        n = len(self.plans)
-        actions = np.zeros((n, 2), dtype=np.float32)
-        mine = t >= self.takeover
-        for i in np.flatnonzero(~mine):
-            plan = self.plans[i]
-            actions[i] = plan[min(t, len(plan) - 1)]
-        rows = np.flatnonzero(mine)
-        if rows.size:
-            o, th = obs[rows], self.theta[rows]
-            k = np.minimum((t - self.takeover[rows]) // self.segment_steps, self.segments - 1)
-            lane = np.clip(th[:, 0], -self.lane, self.lane)
-            wheel = counter_steer(o, lane, LANE_GAIN) + th[np.arange(rows.size), 1 + 2 * k]
-            speed = np.maximum(th[np.arange(rows.size), 2 + 2 * k], 0.0)
-            actions[rows, 0] = np.clip(SPEED_GAIN * (speed - o[:, Obs.V_LONG]), BRAKE, 0.4)
-            actions[rows, 1] = self.steering.rate_toward(wheel, o)
-        return actions
+"""Where the lane space's search takes over from the oracle's course: once past the last
+obstacle, or from the first step."""
+SpaceMaker = Callable[[AdversarySettings, dict[str, Any], int, str], Space]
+"""Makes a search space from the budget, the full config, the horizon and the benchmark."""
+SEARCHES = (*STARTS, "rich")
+"""The searches an audit can run: the lane space from either start, and the rich space
+(:class:`~qcsac.oracle.adversary_spaces.RichSpace`), whose take-over is searched."""
 
 
 @dataclass
@@ -126,6 +72,8 @@ class Found:
     """Its length."""
     oracle_return: float
     """The oracle's own success return there: a prompt success, the one the benchmark asks for."""
+    best_theta: NDArray[np.float64] | None = None
+    """The parameters of the best non-success (for replaying it)."""
 
     @property
     def margin(self) -> float:
@@ -147,22 +95,19 @@ def search(
     threads: int | None = None,
     *,
     benchmark: str,
+    space: SpaceMaker = LaneSpace,
 ) -> list[Found]:
-    """CEM per avoidable ``labels``' scenario for the best non-success return, the search taking
-    over at ``takeover_steps`` (one per label; the oracle's success returns there are
-    ``oracle_returns``); all candidates of all scenarios in one batch per iteration."""
+    """CEM per avoidable ``labels``' scenario for the best non-success return over ``space``
+    (default: :class:`LaneSpace`), the search taking over at ``takeover_steps`` (one per
+    label; the oracle's success returns there are ``oracle_returns``); all candidates of all
+    scenarios in one batch per iteration."""
     config = full_config(overrides)
     horizon = episode_steps(config)
-    plans = [label.actions for label in labels if label.actions is not None]
-    if len(plans) != len(labels):
+    if any(label.actions is None for label in labels):
         raise ValueError("the adversarial audit needs avoidable labels (with actions)")
     s, n = len(labels), settings.candidates
-    segments = max(1, math.ceil((horizon - int(takeover_steps.min())) / settings.segment_steps))
-    speed0 = float(config["scenario"]["initial_speed"])
-    mean = np.tile(np.concatenate([[0.0], np.tile([0.0, speed0], segments)]), (s, 1))
-    std_floor = np.concatenate([[0.1], np.tile([settings.min_wheel_std, settings.min_speed_std], segments)])
-    spread = np.tile([settings.initial_wheel_std, settings.initial_speed_std], segments)
-    std = np.tile(np.concatenate([[settings.initial_lane_std], spread]), (s, 1))
+    where = space(settings, config, horizon, benchmark)
+    mean, std, std_floor = where.initial(labels, takeover_steps)
     elite = max(1, round(settings.elite_fraction * n))
     rng = np.random.default_rng(settings.seed)
     found = [Found(label.episode, float(r), -math.inf, "", 0, float(r)) for label, r in zip(labels, oracle_returns)]
@@ -170,11 +115,8 @@ def search(
         theta = mean[:, None, :] + std[:, None, :] * rng.standard_normal((s, n, mean.shape[1]))
         theta[:, 0] = mean  # the mean itself, so a good one is never lost to noise
         flat = theta.reshape(s * n, -1)
-        driver = SearchDriver(
-            [p for p in plans for _ in range(n)], np.repeat(takeover_steps, n), flat, settings.segment_steps, config
-        )
         pins = [label.scenario for label in labels for _ in range(n)]
-        r = roll_out(pins, driver, horizon, config, threads, benchmark=benchmark)
+        r = roll_out(pins, where.driver(labels, takeover_steps, flat, n), horizon, config, threads, benchmark=benchmark)
         returns = r.rewards.astype(np.float64).sum(axis=0).reshape(s, n)
         won = (r.outcome == Outcome.SUCCESS).reshape(s, n)
         fitness = np.where(won, -np.inf, returns)
@@ -186,6 +128,7 @@ def search(
                 row = i * n + j
                 f.best_return, f.best_outcome = float(fitness[i, j]), Outcome(int(r.outcome[row])).label
                 f.best_steps = int(r.steps[row])
+                f.best_theta = theta[i, j].copy()
             top = np.argsort(fitness[i])[-elite:]
             top = top[np.isfinite(fitness[i, top])]
             if top.size:
@@ -251,80 +194,164 @@ def audit(
     *,
     benchmark: str,
 ) -> dict[str, Any]:
-    """The adversarial audit of the avoidable ``labels`` on version ``benchmark``: per start,
-    each scenario's best non-success return against its success return."""
+    """The adversarial audit of the avoidable ``labels`` on version ``benchmark``: per search
+    of :data:`SEARCHES` in ``starts``, each scenario's best non-success return against its
+    success return (the best met by any of them)."""
     from qcsac.oracle.audit import pass_steps
 
     config = full_config(overrides)
     success = oracle_returns(labels, overrides, threads, benchmark=benchmark)
-    takeover = {
-        "pass": pass_steps(labels, config, threads, benchmark=benchmark),
-        "start": np.zeros(len(labels), np.int64),
+    passing = pass_steps(labels, config, threads, benchmark=benchmark)
+    # (space, take-over): the rich space searches its take-over up to the pass.
+    zeros = np.zeros(len(labels), np.int64)
+    plans: dict[str, tuple[SpaceMaker, NDArray[np.int64]]] = {
+        "pass": (LaneSpace, passing),
+        "start": (LaneSpace, zeros),
+        "rich": (RichSpace, passing),
     }
     out: dict[str, Any] = {
         "benchmark": benchmark,
         "settings": settings.to_dict(),
         "episodes": [x.episode for x in labels],
     }
-    found = {s: search(labels, success, takeover[s], overrides, settings, threads, benchmark=benchmark) for s in starts}
+    found = {
+        s: search(labels, success, plans[s][1], overrides, settings, threads, benchmark=benchmark, space=plans[s][0])
+        for s in starts
+    }
     # A margin is against the best success known in the scenario, whichever search met it.
     best = np.max([[f.success_return for f in fs] for fs in found.values()], axis=0)
     for start, fs in found.items():
         for f, b in zip(fs, best):
             f.success_return = float(b)
-        out[start] = summary(fs) | {
-            "per_scenario": [
-                {"episode": f.episode, "success_return": f.success_return, "best_return": f.best_return,
-                 "best_outcome": f.best_outcome, "best_steps": f.best_steps, "oracle_return": f.oracle_return}
-                for f in fs
-            ]
-        }  # fmt: skip
+        out[start] = summary(fs) | {"per_scenario": [_scenario_row(f, rich=start == "rich") for f in fs]}
     return out
 
 
+def _scenario_row(f: Found, *, rich: bool) -> dict[str, Any]:
+    row = {
+        "episode": f.episode,
+        "success_return": f.success_return,
+        "best_return": f.best_return,
+        "best_outcome": f.best_outcome,
+        "best_steps": f.best_steps,
+        "oracle_return": f.oracle_return,
+    }
+    if rich and f.best_theta is not None:  # where the best non-success took over and stopped
+        row["best_takeover_fraction"], row["best_stop_line"] = (round(float(x), 3) for x in f.best_theta[:2])
+    return row
+
+
+def combine(audits: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per scenario of any of ``audits`` (one benchmark): the best non-success any search met
+    against the best success any met, with the search that found each; the margins' spread."""
+    benchmarks = {a["benchmark"] for a in audits}
+    if len(benchmarks) != 1:
+        raise ValueError(f"audits of one benchmark can be combined, got {sorted(benchmarks)}")
+    rows: dict[int, dict[str, Any]] = {}
+    for a in audits:
+        for name in SEARCHES:
+            for r in a.get(name, {}).get("per_scenario", []):
+                row = rows.setdefault(r["episode"], {"episode": r["episode"], "success_return": -math.inf,
+                                                     "best_return": -math.inf, "searches": []})  # fmt: skip
+                row["searches"].append(name)
+                row["success_return"] = max(row["success_return"], r["success_return"])
+                row["oracle_return"] = r["oracle_return"]
+                if r["best_return"] > row["best_return"]:
+                    row |= {"best_return": r["best_return"], "best_outcome": r["best_outcome"],
+                            "best_steps": r["best_steps"], "best_search": name}  # fmt: skip
+    per = sorted(rows.values(), key=lambda r: r["episode"])
+    for r in per:
+        r["margin"] = r["success_return"] - r["best_return"]
+    margins = np.array([r["margin"] for r in per])
+    return {
+        "benchmark": benchmarks.pop(),
+        "scenarios": len(per),
+        "holds": bool((margins > 0).all()),
+        "out_earned_in": int((margins <= 0).sum()),
+        "margin": _spread(margins),
+        "prompt_success_out_earned_in": int(sum(r["oracle_return"] <= r["best_return"] for r in per)),
+        "smallest": sorted(per, key=lambda r: r["margin"])[:10],
+        "per_scenario": per,
+    }
+
+
 def _main(argv: list[str] | None = None) -> int:
+    import json
     from pathlib import Path
 
     from qcsac._cli import Parser, add_benchmark, json_object
     from qcsac._io import write_json
-    from qcsac.oracle.labels import labels_for
     from qcsac.scoring import TEST_EPISODES
 
     parser = Parser(prog="python -m qcsac.oracle.adversary", description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=50, help="avoidable test scenarios to search (default 50)")
     parser.add_argument(
+        "--select",
+        choices=SELECTIONS,
+        default="first",
+        help="which avoidable scenarios: the first N (default), or the N whose last obstacle is farthest "
+        "(most room to stop before it)",
+    )
+    parser.add_argument(
         "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)"
     )
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help="labelled test episodes to draw from")
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
+    parser.add_argument(
+        "--obstacle-at",
+        type=float,
+        default=None,
+        metavar="METRES",
+        help="off the distribution: the test scenarios with one obstacle, in the car's lane, this far beyond the "
+        "kick plate, labelled by the oracle here",
+    )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     add_benchmark(parser)
-    parser.add_argument("--starts", nargs="+", choices=STARTS, default=list(STARTS), help="where the search takes over")
+    parser.add_argument(
+        "--searches",
+        "--starts",
+        nargs="+",
+        choices=SEARCHES,
+        default=list(STARTS),
+        help="the lane space taking over at the pass or the start (default both), and/or the rich space",
+    )
     parser.add_argument(
         "--candidates", type=int, default=AdversarySettings.candidates, help="per scenario and iteration"
     )
     parser.add_argument("--iterations", type=int, default=AdversarySettings.iterations, help="CEM iterations")
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    parser.add_argument(
+        "--combine",
+        nargs="+",
+        type=Path,
+        default=None,
+        metavar="AUDIT",
+        help="combine audit files per scenario instead",
+    )
     parser.add_argument("--json", type=Path, default=None, help="write the audit here")
     args = parser.parse_args(argv)
     if args.scenarios < 1 or args.candidates < 2 or args.iterations < 1:
         parser.error("--scenarios and --iterations must be at least 1, --candidates at least 2")
-    found = labels_for(args.labels, args.episodes, args.eval_seed, args.config, benchmark=args.benchmark)
-    if found is None:
-        raise ValueError(
-            f"no oracle labels of evaluation seed {args.eval_seed} on benchmark {args.benchmark}: "
-            f"make them with python -m qcsac.oracle --benchmark {args.benchmark}"
+    if args.combine:
+        both = combine([json.loads(path.read_text()) for path in args.combine])
+        m = both["margin"]
+        print(
+            f"{both['benchmark']}, {both['scenarios']} scenarios combined: "
+            f"{'holds' if both['holds'] else 'out-earned in ' + str(both['out_earned_in'])}; best success met minus "
+            f"best non-success: min {m['min']:+.1f}, median {m['median']:+.1f}, max {m['max']:+.1f}"
         )
-    avoidable = [label for label in found[0].labels if label.avoidable][: args.scenarios]
-    if len(avoidable) < args.scenarios:
-        raise ValueError(f"only {len(avoidable)} avoidable scenarios are labelled, --scenarios {args.scenarios}")
+        if args.json is not None:
+            write_json(args.json, both)
+        return 0
+    avoidable = _scenarios(args)
     settings = AdversarySettings(candidates=args.candidates, iterations=args.iterations)
-    result = audit(avoidable, args.config, settings, tuple(args.starts), args.threads, benchmark=args.benchmark)
-    for start in args.starts:
+    result = audit(avoidable, args.config, settings, tuple(args.searches), args.threads, benchmark=args.benchmark)
+    result["selection"] = {"select": args.select, "obstacle_at": args.obstacle_at, "eval_seed": args.eval_seed}
+    for start in args.searches:
         s, m = result[start], result[start]["margin"]
         verdict = "holds" if s["holds"] else f"out-earned in {s['out_earned_in']} of {s['scenarios']}"
         print(
-            f"{args.benchmark}, search from {start}: {verdict}; best success minus best non-success: "
+            f"{args.benchmark}, search {start}: {verdict}; best success minus best non-success: "
             f"min {m['min']:+.1f}, median {m['median']:+.1f}, max {m['max']:+.1f}; the oracle's prompt success "
             f"out-earned in {s['prompt_success_out_earned_in']} of {s['scenarios']}; "
             f"best non-successes {s['best_non_success_outcomes']}"
@@ -332,6 +359,42 @@ def _main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         write_json(args.json, result)
     return 0
+
+
+SELECTIONS = ("first", "farthest")
+"""Which avoidable scenarios an audit searches."""
+
+
+def _scenarios(args: Any) -> list[Label]:
+    """The avoidable scenarios the command line asks for."""
+    from qcsac.oracle.labels import _obstacle_end, label_scenarios, labels_for, stderr_progress
+    from qcsac.scoring import evaluation_scenarios
+
+    if args.obstacle_at is not None:
+        if not math.isfinite(args.obstacle_at) or args.obstacle_at <= 0:
+            raise ValueError(f"--obstacle-at must be a positive distance in metres, got {args.obstacle_at}")
+        pins = [
+            dict(s, obstacles=[{"distance": args.obstacle_at, "lane": s.get("ego_lane", 1)}])
+            for s in evaluation_scenarios(args.episodes, args.eval_seed, args.config)
+        ][: 2 * args.scenarios]
+        labels = label_scenarios(
+            pins, args.config, args.eval_seed, benchmark=args.benchmark, say=stderr_progress
+        ).labels
+    else:
+        found = labels_for(args.labels, args.episodes, args.eval_seed, args.config, benchmark=args.benchmark)
+        if found is None:
+            raise ValueError(
+                f"no oracle labels of evaluation seed {args.eval_seed} on benchmark {args.benchmark}: "
+                f"make them with python -m qcsac.oracle --benchmark {args.benchmark}"
+            )
+        labels = found[0].labels
+    avoidable = [label for label in labels if label.avoidable]
+    if args.select == "farthest":
+        far = _obstacle_end([label.scenario for label in avoidable], full_config(args.config))
+        avoidable = [avoidable[i] for i in np.argsort(-far, kind="stable")]
+    if len(avoidable) < args.scenarios:
+        raise ValueError(f"only {len(avoidable)} avoidable scenarios are labelled, --scenarios {args.scenarios}")
+    return avoidable[: args.scenarios]
 
 
 def main(argv: list[str] | None = None) -> int:
