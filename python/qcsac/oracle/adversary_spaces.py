@@ -190,12 +190,18 @@ class RichDriver:
         theta: NDArray[np.float64],
         settings: AdversarySettings,
         config: dict[str, Any],
+        horizon: int,
     ) -> None:
         self.plans, self.theta, self.config = plans, theta, config
         self.takeover = np.round(np.clip(theta[:, 0], 0.0, 1.0) * latest).astype(np.int64)
         self.stop_line = last_far_face + theta[:, 1]
         self.lane_steps, self.segment_steps = settings.lane_steps, settings.segment_steps
-        self.lanes = rich_lanes(theta.shape[1], settings)
+        self.segments, self.lanes = rich_shape(horizon, settings)
+        if theta.shape[1] != 2 + self.lanes + 2 * self.segments:
+            raise ValueError(
+                f"a rich parameter vector over {horizon} steps has {2 + self.lanes + 2 * self.segments} values, "
+                f"got {theta.shape[1]}"
+            )
         self.steering = Steering.of(config)
         self.lane = float(config["road"]["lane_width"]) * (int(config["road"]["lanes"]) - 1) / 2.0
         t = config["termination"]
@@ -226,8 +232,7 @@ class RichDriver:
         if rows.size:
             o, th, at = obs[rows], self.theta[rows], np.arange(rows.size)
             lane = np.clip(th[at, 2 + min(t // self.lane_steps, self.lanes - 1)], -self.lane, self.lane)
-            segments = (th.shape[1] - 2 - self.lanes) // 2
-            k = 2 + self.lanes + 2 * min(t // self.segment_steps, segments - 1)
+            k = 2 + self.lanes + 2 * min(t // self.segment_steps, self.segments - 1)
             wheel = counter_steer(o, lane, LANE_GAIN) + th[at, k]
             room = np.maximum(self.stop_line[rows] - footprint_rear_x(state, self.config)[rows], 0.0)
             target = np.minimum(np.maximum(th[at, k + 1], 0.0), np.sqrt(2.0 * STOP_DECELERATION * room))
@@ -241,14 +246,11 @@ class RichDriver:
         return actions
 
 
-def rich_lanes(width: int, settings: AdversarySettings) -> int:
-    """How many lane targets a rich parameter vector of ``width`` holds."""
-    # width = 2 + lanes + 2·segments, lanes = ceil(segments·segment_steps / lane_steps)
-    for lanes in range(width):
-        segments = (width - 2 - lanes) / 2
-        if segments == int(segments) and lanes == math.ceil(segments * settings.segment_steps / settings.lane_steps):
-            return lanes
-    raise ValueError(f"not a rich parameter vector: {width} values")
+def rich_shape(horizon: int, settings: AdversarySettings) -> tuple[int, int]:
+    """(segments, lane targets) of a rich parameter vector over ``horizon`` steps: its width is
+    2 + lane targets + 2·segments."""
+    segments = math.ceil(horizon / settings.segment_steps)
+    return segments, math.ceil(segments * settings.segment_steps / settings.lane_steps)
 
 
 class RichSpace:
@@ -263,16 +265,12 @@ class RichSpace:
     def __init__(self, settings: AdversarySettings, config: dict[str, Any], horizon: int, benchmark: str) -> None:
         self.settings, self.config, self.horizon, self.benchmark = settings, config, horizon, benchmark
 
-    def _segments(self) -> tuple[int, int]:
-        segments = math.ceil(self.horizon / self.settings.segment_steps)
-        return segments, math.ceil(segments * self.settings.segment_steps / self.settings.lane_steps)
-
     def initial(
         self, labels: list[Label], takeover_steps: NDArray[np.int64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The first iteration's mean and spread per scenario, and the spread's floor."""
         st = self.settings
-        segments, lanes = self._segments()
+        segments, lanes = rich_shape(self.horizon, st)
         cross_track, speed = course_traces(labels, self.config, self.horizon, self.benchmark)
         lead_lane = np.minimum((np.arange(lanes) + 2) * st.lane_steps - 1, self.horizon - 1)
         lead_speed = np.minimum((np.arange(segments) + 2) * st.segment_steps - 1, self.horizon - 1)
@@ -315,6 +313,7 @@ class RichSpace:
             theta,
             self.settings,
             self.config,
+            self.horizon,
         )
 
 
