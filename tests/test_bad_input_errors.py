@@ -162,3 +162,41 @@ def test_vector_env_errors() -> None:
         envs.step(np.zeros((3, 2), dtype=np.float32))
     with pytest.raises(ValueError, match="list of seeds"):
         envs.reset(seed=[1, 2])  # type: ignore[arg-type]
+
+
+# Every value that reaches the simulator is checked once, where it enters, against its range.
+
+
+@pytest.mark.parametrize("impulse", [1e30, 1e12, -1e12, 5000.5])
+def test_an_out_of_range_kick_is_refused_at_reset_not_a_panic_steps_later(impulse: float) -> None:
+    env = gym.make(ENV_ID)
+    with pytest.raises(ValueError, match=r"`kick_impulse` must be within \[-5000, 5000\], got "):
+        env.reset(options={"scenario": {"kick_impulse": impulse}})
+    # The strongest valid kick runs: the car spins, every number stays finite. (A fresh env:
+    # gymnasium's passive checker loses track of an env whose first reset raised.)
+    env = gym.make(ENV_ID)
+    env.reset(options={"scenario": {"kick_impulse": -5000.0}})
+    for _ in range(100):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert np.isfinite(obs).all() and np.isfinite(reward)
+        if terminated or truncated:
+            break
+
+
+@pytest.mark.parametrize("control_dt", [1e9, 1000.0, 0.5])
+def test_a_control_step_beyond_its_range_is_refused_when_the_simulator_is_made(control_dt: float) -> None:
+    """A control step of 10⁹ s used to hang the first step (10¹² physics sub-steps); one
+    longer than the episode was accepted silently."""
+    with pytest.raises(ValueError, match=r"`timing.control_dt`: must be within \[0.0001, 0.2\], got "):
+        BatchSim(1, seed=0, config={"timing": {"control_dt": control_dt}})
+
+
+def test_the_docs_list_every_valid_range() -> None:
+    from pathlib import Path
+
+    from qcsac._sim import value_ranges
+
+    docs = (Path(__file__).parents[1] / "docs" / "benchmark.md").read_text()
+    for table in value_ranges().values():
+        for field, (lo, hi) in table.items():
+            assert f"| `{field}` | {lo:g} … {hi:g} |" in docs, field

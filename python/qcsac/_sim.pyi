@@ -32,6 +32,10 @@ def benchmark_outcomes(benchmark: str) -> list[str]:
 def benchmarks() -> list[str]:
     """The benchmark versions this build runs, oldest first."""
 
+def value_ranges() -> dict[str, dict[str, tuple[float, float]]]:
+    """The valid range (lo, hi) of every setting (``"settings"``, by dotted path) and of every
+    pinned scenario value (``"scenario"``): finite and within it, or refused by name."""
+
 @final
 class BatchSnapshot:
     """An exact copy of a ``BatchSim``'s state, for ``BatchSim.restore``."""

@@ -10,6 +10,7 @@ use crate::fork::PoolOwner;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use std::collections::HashMap;
 use vehicle_sim::observation::side_slip;
 use vehicle_sim::{BatchSim, BatchSnapshot, Benchmark, Env, Outcome, SimConfig, StepOutputs, ACTION_SIZE};
 
@@ -70,6 +71,14 @@ pub fn outcome_names() -> Vec<&'static str> {
 pub fn benchmark_outcomes(benchmark: &str) -> PyResult<Vec<&'static str>> {
     let rules = Benchmark::parse(benchmark).map_err(value_error)?;
     Ok(rules.outcomes().iter().map(|o| o.name()).collect())
+}
+
+/// The valid range (lo, hi) of every setting (`"settings"`, by dotted path) and of every
+/// pinned scenario value (`"scenario"`): finite and within it, or refused by name.
+#[pyfunction]
+pub fn value_ranges() -> HashMap<&'static str, HashMap<&'static str, (f64, f64)>> {
+    let table = |t: &[vehicle_sim::ranges::Range]| t.iter().map(|r| (r.field, (r.lo, r.hi))).collect();
+    HashMap::from([("settings", table(vehicle_sim::ranges::SETTINGS)), ("scenario", table(vehicle_sim::ranges::PINS))])
 }
 
 /// The benchmark versions this build runs, oldest first.

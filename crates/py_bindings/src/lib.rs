@@ -18,7 +18,7 @@ mod scene;
 #[pyo3::pymodule]
 mod _sim {
     #[pymodule_export]
-    use super::batch::{benchmark_outcomes, benchmarks, outcome_names, PyBatchSim, PySnapshot};
+    use super::batch::{benchmark_outcomes, benchmarks, outcome_names, value_ranges, PyBatchSim, PySnapshot};
 
     #[pymodule_export]
     const ACTION_SIZE: usize = vehicle_sim::ACTION_SIZE;

@@ -5,7 +5,7 @@
 //! key or a value of the wrong kind is an error naming its dotted path.
 
 use crate::benchmark::Benchmark;
-use crate::error::{invalid, non_negative, positive, within, Result, SimError};
+use crate::error::{invalid, Result, SimError};
 use crate::outcome::TerminationParams;
 use crate::reward::RewardParams;
 use crate::road::RoadParams;
@@ -98,79 +98,26 @@ impl SimConfig {
         Ok(Self { benchmark, ..config })
     }
 
-    /// Checks every setting; the error names the first bad one.
+    /// Checks every setting: each against its range (`crate::ranges`), then the relations
+    /// between them; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        validate_vehicle(&self.vehicle)?;
-        if self.road.lanes < 2 {
-            return Err(invalid("road.lanes", format!("must be at least 2, got {}", self.road.lanes)));
+        crate::ranges::check_settings(&self.to_json())?;
+        let c = &self.vehicle.chassis;
+        if c.length < c.wheelbase() {
+            return Err(invalid("vehicle.chassis.length", "must be at least the wheelbase"));
         }
-        positive("road.lane_width", self.road.lane_width)?;
-        if self.vehicle.chassis.width >= self.road.lane_width * self.road.lanes as f64 {
+        if c.width >= self.road.lane_width * self.road.lanes as f64 {
             return Err(invalid("road.lane_width", "the road must be wider than the car"));
         }
-        positive("road.friction", self.road.friction)?;
         self.scenario.validate(&self.road)?;
         self.sensor.validate()?;
-        self.reward.validate()?;
         self.termination.validate()?;
-        positive("timing.physics_dt", self.timing.physics_dt)?;
-        positive("timing.control_dt", self.timing.control_dt)?;
-        if self.timing.physics_dt > 0.005 {
-            return Err(invalid("timing.physics_dt", "must be <= 5 ms for the tire dynamics to stay resolved"));
-        }
         let ratio = self.timing.control_dt / self.timing.physics_dt;
         if ratio < 1.0 || (ratio - ratio.round()).abs() > 1e-6 {
             return Err(invalid("timing.control_dt", "must be a whole multiple of timing.physics_dt"));
         }
         Ok(())
     }
-}
-
-fn validate_vehicle(v: &VehicleParams) -> Result<()> {
-    let c = &v.chassis;
-    positive("vehicle.chassis.mass", c.mass)?;
-    positive("vehicle.chassis.yaw_inertia", c.yaw_inertia)?;
-    positive("vehicle.chassis.cg_to_front_axle", c.cg_to_front_axle)?;
-    positive("vehicle.chassis.cg_to_rear_axle", c.cg_to_rear_axle)?;
-    positive("vehicle.chassis.cg_height", c.cg_height)?;
-    positive("vehicle.chassis.track_front", c.track_front)?;
-    positive("vehicle.chassis.track_rear", c.track_rear)?;
-    positive("vehicle.chassis.width", c.width)?;
-    if c.length < c.wheelbase() {
-        return Err(invalid("vehicle.chassis.length", "must be at least the wheelbase"));
-    }
-    within("vehicle.chassis.roll_stiffness_front_share", c.roll_stiffness_front_share, 0.0, 1.0)?;
-    positive("vehicle.wheel.radius", v.wheel.radius)?;
-    positive("vehicle.wheel.spin_inertia", v.wheel.spin_inertia)?;
-    let t = &v.tire;
-    positive("vehicle.tire.p_dx1", t.p_dx1)?;
-    positive("vehicle.tire.p_dy1", t.p_dy1)?;
-    positive("vehicle.tire.p_kx1", t.p_kx1)?;
-    if !(t.p_ky1.is_finite() && t.p_ky1 < 0.0) {
-        return Err(invalid("vehicle.tire.p_ky1", "must be negative (the lateral force opposes the slip angle)"));
-    }
-    within("vehicle.tire.p_cx1", t.p_cx1, 1e-3, 2.0)?;
-    within("vehicle.tire.p_cy1", t.p_cy1, 1e-3, 2.0)?;
-    within("vehicle.tire.p_ex1", t.p_ex1, -10.0, 1.0)?;
-    within("vehicle.tire.p_ey1", t.p_ey1, -10.0, 1.0)?;
-    for (name, value) in serde_json::to_value(t).expect("plain data").as_object().expect("struct") {
-        if !value.as_f64().is_some_and(f64::is_finite) {
-            return Err(invalid(&format!("vehicle.tire.{name}"), "must be finite"));
-        }
-    }
-    let p = &v.powertrain;
-    non_negative("vehicle.powertrain.max_drive_torque", p.max_drive_torque)?;
-    non_negative("vehicle.powertrain.max_drive_power", p.max_drive_power)?;
-    non_negative("vehicle.powertrain.max_brake_torque", p.max_brake_torque)?;
-    within("vehicle.powertrain.brake_front_share", p.brake_front_share, 0.0, 1.0)?;
-    non_negative("vehicle.powertrain.rolling_resistance", p.rolling_resistance)?;
-    positive("vehicle.steering.max_wheel_angle", v.steering.max_wheel_angle)?;
-    positive("vehicle.steering.ratio", v.steering.ratio)?;
-    positive("vehicle.steering.max_rate", v.steering.max_rate)?;
-    non_negative("vehicle.aero.air_density", v.aero.air_density)?;
-    non_negative("vehicle.aero.drag_area", v.aero.drag_area)?;
-    positive("vehicle.slip.speed_floor", v.slip.speed_floor)?;
-    non_negative("vehicle.slip.rest_speed", v.slip.rest_speed)
 }
 
 /// Merges `patch` into `base` in place, checking keys and value kinds against it.

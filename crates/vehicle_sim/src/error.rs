@@ -77,30 +77,3 @@ pub type Result<T> = std::result::Result<T, SimError>;
 pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> SimError {
     SimError::InvalidConfig { field: field.to_string(), reason: reason.into() }
 }
-
-/// Requires a finite value > 0.
-pub(crate) fn positive(field: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be finite and > 0, got {value}")))
-    }
-}
-
-/// Requires a finite value ≥ 0.
-pub(crate) fn non_negative(field: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be finite and >= 0, got {value}")))
-    }
-}
-
-/// Requires a finite value in [lo, hi].
-pub(crate) fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
-    if value.is_finite() && (lo..=hi).contains(&value) {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be within [{lo}, {hi}], got {value}")))
-    }
-}

@@ -39,6 +39,7 @@ pub mod fastmath;
 pub mod observation;
 pub mod outcome;
 pub mod powertrain;
+pub mod ranges;
 pub mod reward;
 pub mod rng;
 pub mod road;

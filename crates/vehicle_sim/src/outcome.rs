@@ -4,7 +4,7 @@
 //! obstacles has stalled; v3 adds the grip window, `crate::benchmark`; see
 //! `docs/benchmark.md`).
 
-use crate::error::{positive, within, Result};
+use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
 /// Episode outcome after a step. The codes are part of the interface.
@@ -107,13 +107,16 @@ impl Default for TerminationParams {
 }
 
 impl TerminationParams {
-    /// Checks the settings (prefix `termination.`).
+    /// Checks that grip is narrower than a spin (prefix `termination.`; each value's own
+    /// range is `crate::ranges`').
     pub fn validate(&self) -> Result<()> {
-        within("termination.spin_side_slip", self.spin_side_slip, 1e-6, std::f64::consts::PI)?;
-        within("termination.grip_side_slip", self.grip_side_slip, 0.0, self.spin_side_slip)?;
-        positive("termination.stall_speed", self.stall_speed)?;
-        positive("termination.stall_time", self.stall_time)?;
-        positive("termination.timeout", self.timeout)
+        if self.grip_side_slip >= self.spin_side_slip {
+            return Err(crate::error::invalid(
+                "termination.grip_side_slip",
+                "must be below termination.spin_side_slip",
+            ));
+        }
+        Ok(())
     }
 }
 

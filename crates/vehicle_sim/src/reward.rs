@@ -2,7 +2,6 @@
 //! R_tot = −λ₁·R_safe + λ₂·R_prog + λ₃·R_aux + R_term, with the bounded shaping
 //! r(x; x̄) = 2·0.5^(|x|/x̄) − 1 (1 at x = 0, 0 at the requirement x̄, → −1 beyond).
 
-use crate::error::{non_negative, positive, Result};
 use serde::{Deserialize, Serialize};
 
 /// How many reward terms a step reports.
@@ -48,21 +47,6 @@ impl Default for RewardParams {
             side_slip: 20f64.to_radians(),
             steer_rate: 3000f64.to_radians(),
         }
-    }
-}
-
-impl RewardParams {
-    /// Checks the settings (prefix `reward.`).
-    pub fn validate(&self) -> Result<()> {
-        non_negative("reward.safe_weight", self.safe_weight)?;
-        non_negative("reward.progress_weight", self.progress_weight)?;
-        non_negative("reward.aux_weight", self.aux_weight)?;
-        non_negative("reward.terminal_reward", self.terminal_reward)?;
-        positive("reward.safe_distance", self.safe_distance)?;
-        positive("reward.cross_track", self.cross_track)?;
-        positive("reward.acceleration", self.acceleration)?;
-        positive("reward.side_slip", self.side_slip)?;
-        positive("reward.steer_rate", self.steer_rate)
     }
 }
 

@@ -4,7 +4,8 @@
 //! Sampling always draws the same numbers in the same order, whatever is pinned, so
 //! pinning one element (say the kick) leaves the others as they would have been.
 
-use crate::error::{invalid, non_negative, positive, within, Result, SimError};
+use crate::error::{invalid, Result, SimError};
+use crate::ranges::PINS;
 use crate::road::RoadParams;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -98,12 +99,9 @@ pub struct ScenarioPin {
 }
 
 impl ScenarioParams {
-    /// Checks the settings against the road (prefix `scenario.`).
+    /// Checks the relations of the settings to each other and to the road (prefix
+    /// `scenario.`; each value's own range is `crate::ranges`').
     pub fn validate(&self, road: &RoadParams) -> Result<()> {
-        positive("scenario.initial_speed", self.initial_speed)?;
-        if self.initial_speed > 40.0 {
-            return Err(invalid("scenario.initial_speed", "must be <= 40 m/s, the simulator's validated range"));
-        }
         if let Some(lane) = self.ego_lane {
             if lane >= road.lanes {
                 return Err(invalid(
@@ -112,27 +110,18 @@ impl ScenarioParams {
                 ));
             }
         }
-        non_negative("scenario.kick_plate_x", self.kick_plate_x)?;
-        positive("scenario.kick_duration", self.kick_duration)?;
-        non_negative("scenario.kick_impulse_min", self.kick_impulse_min)?;
-        non_negative("scenario.kick_impulse_max", self.kick_impulse_max)?;
         if self.kick_impulse_min > self.kick_impulse_max {
             return Err(invalid("scenario.kick_impulse_min", "must not exceed scenario.kick_impulse_max"));
         }
-        within("scenario.second_obstacle_probability", self.second_obstacle_probability, 0.0, 1.0)?;
         if road.lanes < 3 && self.second_obstacle_probability > 0.0 {
             return Err(invalid(
                 "scenario.second_obstacle_probability",
                 format!("must be 0 on a {}-lane road: two obstacles would leave no lane open", road.lanes),
             ));
         }
-        non_negative("scenario.obstacle_distance_min", self.obstacle_distance_min)?;
-        non_negative("scenario.obstacle_distance_max", self.obstacle_distance_max)?;
         if self.obstacle_distance_min > self.obstacle_distance_max {
             return Err(invalid("scenario.obstacle_distance_min", "must not exceed scenario.obstacle_distance_max"));
         }
-        positive("scenario.obstacle_length", self.obstacle_length)?;
-        positive("scenario.obstacle_width", self.obstacle_width)?;
         if self.obstacle_width > road.lane_width {
             return Err(invalid("scenario.obstacle_width", "must fit in a lane"));
         }
@@ -174,10 +163,9 @@ impl ScenarioPin {
     /// Checks the pinned elements against the road; `env` names the env in errors.
     pub fn validate(&self, road: &RoadParams, env: Option<usize>) -> Result<()> {
         let bad = |field: String, reason: String| SimError::InvalidScenario { env, field, reason };
-        if let Some(j) = self.kick_impulse {
-            if !j.is_finite() {
-                return Err(bad("kick_impulse".into(), format!("must be finite, got {j}")));
-            }
+        let [kick, distance] = PINS else { unreachable!("two pinned ranges") };
+        if let Some(reason) = self.kick_impulse.and_then(|j| kick.violation(j)) {
+            return Err(bad("kick_impulse".into(), reason));
         }
         if let Some(lane) = self.ego_lane {
             if lane >= road.lanes {
@@ -203,11 +191,8 @@ impl ScenarioPin {
                         format!("is {}, the road has lanes 0..{}", o.lane, road.lanes - 1),
                     ));
                 }
-                if !o.distance.is_finite() || o.distance < 0.0 {
-                    return Err(bad(
-                        format!("obstacles[{i}].distance"),
-                        format!("must be finite and >= 0, got {}", o.distance),
-                    ));
+                if let Some(reason) = distance.violation(o.distance) {
+                    return Err(bad(format!("obstacles[{i}].distance"), reason));
                 }
                 if obstacles[..i].iter().any(|p| p.lane == o.lane) {
                     return Err(bad(

@@ -1,7 +1,7 @@
 //! The surrounding state: drivable distance along a fan of rays from the front-bumper
 //! centre (the paper's 90 rays at 1° over ±44.5°), cast with parry2d.
 
-use crate::error::{positive, Result};
+use crate::error::Result;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
@@ -24,13 +24,13 @@ impl Default for SensorParams {
 }
 
 impl SensorParams {
-    /// Checks the settings (prefix `sensor.`).
+    /// Checks that the fan looks forward (prefix `sensor.`; each value's own range is
+    /// `crate::ranges`'): it spans at most 180°.
     pub fn validate(&self) -> Result<()> {
-        if self.num_rays == 0 {
-            return Err(crate::error::invalid("sensor.num_rays", "must be at least 1"));
+        if (self.num_rays as f64 - 1.0) * self.ray_spacing > std::f64::consts::PI {
+            return Err(crate::error::invalid("sensor.ray_spacing", "the rays must span at most 180° together"));
         }
-        positive("sensor.ray_spacing", self.ray_spacing)?;
-        positive("sensor.max_range", self.max_range)
+        Ok(())
     }
 
     /// Azimuth of ray `k` from the heading, left positive [rad]:
