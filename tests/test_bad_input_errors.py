@@ -178,7 +178,7 @@ def test_an_out_of_range_kick_is_refused_at_reset_not_a_panic_steps_later(impuls
     env.reset(options={"scenario": {"kick_impulse": -5000.0}})
     for _ in range(100):
         obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
-        assert np.isfinite(obs).all() and np.isfinite(reward)
+        assert np.isfinite(obs).all() and np.isfinite(float(reward))
         if terminated or truncated:
             break
 

@@ -222,3 +222,39 @@ def test_render_shows_the_test_episodes_evaluate_scores(tmp_path: Path, capsys: 
     capsys.readouterr()
     assert render.main([*args, "--scenario", '{"kick_impulse": 0}', "--test-episode", "3"]) == 2
     assert "--scenario pins a scenario of your own" in capsys.readouterr().err
+
+
+# Sizes are checked before they are allocated: a count or a width this machine cannot hold is
+# one line naming the option and what it would take, never an allocator abort or the OOM killer.
+HUGE = "100000000000"
+
+
+@pytest.mark.parametrize(
+    ("module", "args", "words"),
+    [
+        ("qcsac.train", ["--num-envs", HUGE], ["--num-envs 100000000000 needs about", "GiB; this machine has"]),
+        ("qcsac.train", ["--hidden", "10000000"], ["--hidden 10000000 (the networks", "GiB"]),
+        ("qcsac.train", ["--buffer-size", HUGE], ["--buffer-size 100000000000", "GiB"]),
+        ("qcsac.evaluate", ["{policy}", "--episodes", HUGE], ["--episodes 100000000000 needs about"]),
+        ("qcsac.rollout", ["--episodes", HUGE], ["--episodes 100000000000 needs about"]),
+        ("qcsac.render", ["--pixels-per-metre", "100000", "--out", "{tmp}/e.gif"], ["--pixels-per-metre 100000 ("]),
+    ],
+)
+def test_sizes_beyond_this_machine_are_refused_before_they_are_allocated(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], module: str, args: list[str], words: list[str]
+) -> None:
+    policy = Path(__file__).resolve().parents[1] / "results/v3-pilot/runs/qcsac-full-s0-5ad72e"
+    argv = [a.replace("{tmp}", str(tmp_path)).replace("{policy}", str(policy)) for a in args]
+    if module == "qcsac.train":
+        argv += ["--out", str(tmp_path / "run")]
+    status = exit_status(lambda: importlib.import_module(module).main(argv))
+    one_line_error(capsys, status, f"python -m {module}", *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("num_envs", [10**11, 2**64, 2**70])
+def test_a_batch_of_any_size_is_made_or_refused_by_name(num_envs: int) -> None:
+    from qcsac.sim import BatchSim
+
+    with pytest.raises(ValueError, match=f"num_envs {num_envs} needs about .* GiB; this machine has"):
+        BatchSim(num_envs)

@@ -20,7 +20,7 @@ from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy, scoring_benchmark, trained_benchmark
 from qcsac.scoring import TEST_EPISODES, evaluation_scenarios, score, test_sim_seed
-from qcsac.sim import Outcome, rules
+from qcsac.sim import Outcome, check_num_envs, rules
 
 
 def table(name: str, summary: dict[str, Any]) -> str:
@@ -102,6 +102,7 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    check_num_envs(args.episodes, "--episodes")  # one env per test episode
     if args.threads is not None and args.threads < 1:
         parser.error(f"--threads must be at least 1, got {args.threads}")
     if args.video_episodes < 1:

@@ -24,6 +24,7 @@ from typing import Any
 
 from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
 from qcsac._io import write_json
+from qcsac._memory import check_fits
 from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
 from qcsac.policy import scoring_benchmark, trained_benchmark
 from qcsac.recording import FORMATS, record_episode, record_episodes
@@ -101,9 +102,11 @@ def parse_args(argv: list[str] | None = None) -> Any:
 def _main(argv: list[str] | None = None) -> int:
     """Records the episodes the command line asks for; returns the exit status."""
     args = parse_args(argv)
-    BatchSim(1, seed=0, config=args.config, threads=1)
     fixed_x = -View.behind if args.camera == "fixed" else None
     view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
+    width, height = view.size(float(BatchSim(1, seed=0, config=args.config, threads=1).scene(0)["road_half_width"]))
+    # An RGB frame, and the encoder's copies of it: refused before the first is drawn.
+    check_fits(f"--pixels-per-metre {args.pixels_per_metre:g} ({width} × {height} px frames)", 8 * 3 * width * height)
     policy = policy_from(args.policy, args.seed, args.config)
     trained = Path(args.policy).exists()
     benchmark = (

@@ -19,7 +19,7 @@ from qcsac._cli import Parser, add_benchmark, run
 from qcsac._io import write_json
 from qcsac.drivers import POLICY_NAMES, named_policy
 from qcsac.recording import record_episode
-from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, FirstEpisodes, Outcome, Policy, rules
+from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, FirstEpisodes, Outcome, Policy, check_num_envs, rules
 
 PROG = "python -m qcsac.rollout"
 
@@ -86,6 +86,7 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    check_num_envs(args.episodes, "--episodes")  # one env per episode
     tables = {
         name: run_policy(named_policy(name, args.seed), args.episodes, args.seed, benchmark=args.benchmark)
         for name in POLICY_NAMES

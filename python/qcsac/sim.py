@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac._memory import check_fits
 from qcsac._sim import (
     ACTION_SIZE,
     DEFAULT_BENCHMARK,
@@ -62,11 +63,23 @@ __all__ = [
 ]
 
 
+ENV_BYTES = 4096
+"""Memory an env of a batch takes with its share of the step's outputs, rounded up
+(about 2.3 kB measured at 20,000 envs: tests/test_bad_input_errors.py)."""
+
+
 def check_count(name: str, value: object) -> None:
     """A ValueError naming ``name`` for a negative count (Rust's unsigned ints would raise an
     OverflowError that names nothing); other mistakes are left to Rust's own messages."""
     if isinstance(value, int) and not isinstance(value, bool) and value < 0:
         raise ValueError(f"{name} must be at least 1, got {value}")
+
+
+def check_num_envs(num_envs: object, what: str = "num_envs") -> None:
+    """``num_envs`` (named ``what``) is a count this machine's memory holds as a batch."""
+    check_count(what, num_envs)
+    if isinstance(num_envs, int) and not isinstance(num_envs, bool):
+        check_fits(f"{what} {num_envs}", num_envs * ENV_BYTES)
 
 
 class _CheckedBatchSim(type):
@@ -82,7 +95,7 @@ class _CheckedBatchSim(type):
         threads: int | None = None,
         benchmark: str | None = None,
     ) -> Any:
-        check_count("num_envs", num_envs)
+        check_num_envs(num_envs)
         check_count("threads", threads)
         return _RustBatchSim(num_envs, seed, config, threads=threads, benchmark=benchmark)
 

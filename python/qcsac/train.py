@@ -27,10 +27,11 @@ from pathlib import Path
 from typing import Any
 
 from qcsac._cli import INTERRUPTED, Parser, UsageError, plain, run
+from qcsac._memory import check_fits
 from qcsac.learn import flags
 from qcsac.learn.settings import RESUMABLE, TrainSettings, field_docs
 from qcsac.run_folder import CHECKPOINT, POLICY, write_summary
-from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE
+from qcsac.sim import ACTION_SIZE, OBSERVATION_SIZE, check_num_envs
 
 PROG = "python -m qcsac.train"
 BYTES_PER_TRANSITION = 4 * (2 * OBSERVATION_SIZE + ACTION_SIZE + 2)
@@ -90,18 +91,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def check_memory(settings: TrainSettings) -> None:
-    """A replay buffer larger than this machine's memory is a mistake, not a crash later."""
-    need = settings.buffer_size * BYTES_PER_TRANSITION
-    try:
-        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return
-    if need > have:
-        raise UsageError(
-            f"--buffer-size {settings.buffer_size} needs {need / 2**30:.1f} GiB for the replay buffer alone; "
-            f"this machine has {have / 2**30:.1f} GiB"
-        )
+def network_bytes(hidden: int) -> int:
+    """Memory of the networks at width ``hidden``: the actor and the twin critics with their
+    gradients and Adam's two moments, and the target critics [bytes, float32]."""
+    actor = hidden * hidden + (OBSERVATION_SIZE + 6) * hidden
+    critics = 2 * (hidden * hidden + (OBSERVATION_SIZE + 5) * hidden)
+    return 4 * (4 * (actor + critics) + critics)
+
+
+def check_memory(given: dict[str, Any]) -> None:
+    """A replay buffer, a width or a batch larger than this machine's memory is a mistake,
+    not a crash later: checked before anything is allocated (``given``: train's settings)."""
+    buffer_size = int(given.get("buffer_size", flags.DEFAULTS.buffer_size))
+    hidden = int(given.get("hidden", flags.DEFAULTS.hidden))
+    check_fits(f"--buffer-size {buffer_size} (the replay buffer alone)", buffer_size * BYTES_PER_TRANSITION)
+    check_fits(f"--hidden {hidden} (the networks and their optimiser state)", network_bytes(hidden))
+    check_num_envs(int(given.get("num_envs", flags.DEFAULTS.num_envs)), "--num-envs")
 
 
 def check_out(out: Path) -> None:
@@ -173,12 +178,12 @@ def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
             raise UsageError("--resume continues the run in its own folder; --out and --force do not apply")
         state = checkpoint.load_latest(args.resume / CHECKPOINT)
         settings = resume_settings(state, given)
-        check_memory(settings)
+        check_memory(settings.to_dict())
         return Trainer(settings, args.resume, resume=state, threads=args.threads)
+    check_memory(given)
     precision_check = resolve_precision(given, args.force_precision)
     update_path_check = resolve_update_path(given)
     settings = TrainSettings(**given)
-    check_memory(settings)
     out = args.out or Path("runs") / f"{settings.method}-{settings.ablation}-{settings.seed}"
     check_out(out)
     return Trainer(
