@@ -394,3 +394,36 @@ def test_the_bar_restarts_when_learning_starts_and_counts_each_episode_once(monk
     frames = [f for f in terminal.getvalue().replace("\r", "\n").splitlines() if "ep" in f]
     assert any(f.lstrip().startswith("50%") and "?ep/s" in f for f in frames)  # the ETA started over
     assert frames[-1].lstrip().startswith("100%") and "10/10" in frames[-1] and "succ 0.50" in frames[-1]
+
+
+def test_a_damaged_checkpoint_is_never_rotated_over_the_good_previous_one(tmp_path: Path) -> None:
+    """Each checkpoint corrupted in turn: a good one is always left on disk."""
+    path = tmp_path / CHECKPOINT_NAME
+    previous = tmp_path / "checkpoint.prev.pt"
+    for episode in (1, 2):
+        checkpoint.save_atomic(path, {"format": 1, "counters": {"episodes": episode}}, keep_previous=True)
+    assert checkpoint.intact(path) and checkpoint.intact(previous)
+    # The latest torn (as a resume that fell back finds it): the next write keeps the previous one.
+    path.write_bytes(path.read_bytes()[:-40])
+    assert not checkpoint.intact(path)
+    checkpoint.save_atomic(path, {"format": 1, "counters": {"episodes": 3}}, keep_previous=True)
+    assert checkpoint.load(previous)["counters"]["episodes"] == 1
+    assert checkpoint.load(path)["counters"]["episodes"] == 3
+    # The previous one damaged: the good latest moves over it at the next write.
+    previous.write_bytes(b"bit rot")
+    checkpoint.save_atomic(path, {"format": 1, "counters": {"episodes": 4}}, keep_previous=True)
+    assert checkpoint.load(previous)["counters"]["episodes"] == 3
+
+
+def test_with_both_checkpoints_unreadable_the_error_names_both(
+    demo_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = tmp_path / "run"
+    assert train(demo_file, run, "--episodes", "3") == 0
+    (run / CHECKPOINT_NAME).write_bytes(b"torn write")
+    (run / "checkpoint.prev.pt").write_bytes(b"torn too")
+    capsys.readouterr()
+    assert train_main(["--resume", str(run), "--episodes", "4"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "checkpoint.pt is truncated" in err and "checkpoint.prev.pt is truncated" in err
+    assert "no checkpoint of this run can be read" in err

@@ -1,10 +1,10 @@
 """Checkpoint files that survive a crash at any moment.
 
 A checkpoint is written to a temporary file, flushed to disk, and renamed over the
-last one, which first moves aside to ``*.prev.pt``; the folder is fsynced after the
-renames so they persist too. A kill mid-write leaves at most a temporary file, which
-the next run removes, and a latest checkpoint that cannot be read falls back to the
-previous one.
+last one, which first moves aside to ``*.prev.pt`` if it reads back intact (so a damaged
+latest never pushes out the good previous one); the folder is fsynced after the renames
+so they persist too. A kill mid-write leaves at most a temporary file, which the next run
+removes, and a latest checkpoint that cannot be read falls back to the previous one.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -40,13 +41,23 @@ def save_atomic(path: Path, state: dict[str, Any], keep_previous: bool = False) 
             torch.save(state, f)
             f.flush()
             os.fsync(f.fileno())
-        if keep_previous and path.exists():
+        if keep_previous and path.exists() and intact(path):
             os.replace(path, previous_path(path))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     fsync_dir(path.parent)
+
+
+def intact(path: Path) -> bool:
+    """Whether the checkpoint at ``path`` reads back whole: torch's zip archive opens and every
+    member passes its CRC (what a truncated or damaged file fails), without unpickling it."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return archive.testzip() is None
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError):
+        return False
 
 
 def remove_temporaries(folder: Path) -> list[Path]:
@@ -78,7 +89,10 @@ def load_latest(path: Path) -> dict[str, Any]:
         previous = previous_path(path)
         if not previous.is_file():
             raise
-        state = load(previous)
+        try:
+            state = load(previous)
+        except ValueError as previous_error:
+            raise ValueError(f"{latest_error}, and {previous_error}: no checkpoint of this run can be read") from None
         episodes = state.get("counters", {}).get("episodes", "?")
         print(
             f"warning: {latest_error}; resuming from the previous checkpoint {previous.name} (episode {episodes})",
