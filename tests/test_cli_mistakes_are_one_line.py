@@ -195,9 +195,11 @@ def test_every_commands_main_returns_2_with_one_line_for_a_bad_flag_value(
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize(
-    "module", ["qcsac.evaluate", "qcsac.oracle.__main__", "qcsac.oracle.audit", "qcsac.study.__main__", "qcsac.render"]
-)
+EVAL_SEED_COMMANDS = ["qcsac.evaluate", "qcsac.oracle.__main__", "qcsac.oracle.audit", "qcsac.oracle.adversary",
+                      "qcsac.study.__main__", "qcsac.study.compare", "qcsac.study.margin", "qcsac.render"]  # fmt: skip
+
+
+@pytest.mark.parametrize("module", EVAL_SEED_COMMANDS)
 def test_the_evaluation_seed_is_seed_everywhere(module: str, capsys: pytest.CaptureFixture[str]) -> None:
     """SPEC §9's ``qcsac.evaluate CHECKPOINT --episodes 500 --seed S``: every command that
     picks evaluate's test set spells it the same way, and no other way."""
@@ -258,3 +260,13 @@ def test_a_batch_of_any_size_is_made_or_refused_by_name(num_envs: int) -> None:
 
     with pytest.raises(ValueError, match=f"num_envs {num_envs} needs about .* GiB; this machine has"):
         BatchSim(num_envs)
+
+
+@pytest.mark.parametrize("module", EVAL_SEED_COMMANDS)
+@pytest.mark.parametrize(("seed", "words"), [("-1", "got -1"), ("99999999999999999999", "got 99999999999999999999")])
+def test_an_evaluation_seed_out_of_range_is_refused_as_typed(
+    module: str, seed: str, words: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = importlib.import_module(module).main(["--seed", seed])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and "--seed" in err and "[0, 2**62)" in err and words in err, err

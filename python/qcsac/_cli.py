@@ -65,6 +65,29 @@ def add_benchmark(parser: argparse.ArgumentParser, unset: str | None = None) -> 
     )
 
 
+EVAL_SEEDS = 2**62
+"""Evaluation seeds are integers in [0, EVAL_SEEDS): each becomes a simulator seed above
+``qcsac.scoring.EVAL_SEED_BASE`` (2**62), which must stay a 64-bit seed."""
+
+
+def add_eval_seed(parser: argparse.ArgumentParser, what: str = "which test set") -> None:
+    """``--seed S``, the evaluation seed (``dest="eval_seed"``): which test set, as
+    ``qcsac.evaluate --seed S``; refused by value outside [0, 2**62)."""
+
+    def eval_seed(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if not 0 <= value < EVAL_SEEDS:
+            raise argparse.ArgumentTypeError(f"must be in [0, 2**62), got {value}")
+        return value
+
+    parser.add_argument(
+        "--seed", dest="eval_seed", type=eval_seed, default=0, metavar="S", help=f"evaluation seed: {what} (default: 0)"
+    )
+
+
 def json_object(text: str) -> dict[str, Any]:
     """An argparse type: a JSON object (``--config '{"road": {"friction": 1.0}}'``)."""
     try:

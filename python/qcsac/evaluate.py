@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy, scoring_benchmark, trained_benchmark
@@ -80,9 +80,7 @@ def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt, checkpoint.pt or an SB3 model zip")
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help=f"test episodes (default: {TEST_EPISODES})")
-    parser.add_argument(
-        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed: which test set (default: 0)"
-    )
+    add_eval_seed(parser)
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     add_benchmark(parser, unset="the version the policy was trained on")
     parser.add_argument(

@@ -22,7 +22,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, json_object, run
 from qcsac._io import write_json
 from qcsac._memory import check_fits
 from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
@@ -51,12 +51,7 @@ def parse_args(argv: list[str] | None = None) -> Any:
     parser.add_argument(
         "--policy", default="zero", help="zero, random, demonstrator, or a trained policy's path (default zero)"
     )
-    parser.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        help="evaluation seed, as qcsac.evaluate's: whose test episodes are shown, and the random driver's (default 0)",
-    )
+    add_eval_seed(parser, "whose test episodes are shown, as qcsac.evaluate's, and the random driver's")
     parser.add_argument(
         "--test-episode",
         type=int,
@@ -107,7 +102,7 @@ def _main(argv: list[str] | None = None) -> int:
     width, height = view.size(float(BatchSim(1, seed=0, config=args.config, threads=1).scene(0)["road_half_width"]))
     # An RGB frame, and the encoder's copies of it: refused before the first is drawn.
     check_fits(f"--pixels-per-metre {args.pixels_per_metre:g} ({width} × {height} px frames)", 8 * 3 * width * height)
-    policy = policy_from(args.policy, args.seed, args.config)
+    policy = policy_from(args.policy, args.eval_seed, args.config)
     trained = Path(args.policy).exists()
     benchmark = (
         scoring_benchmark(args.policy, args.benchmark, trained_benchmark(args.policy))
@@ -119,7 +114,9 @@ def _main(argv: list[str] | None = None) -> int:
     if args.scenario is None:
         from qcsac.scoring import evaluation_scenarios
 
-        shown = evaluation_scenarios(args.test_episode + count, args.seed, args.config, threads=1)[args.test_episode :]
+        shown = evaluation_scenarios(args.test_episode + count, args.eval_seed, args.config, threads=1)[
+            args.test_episode :
+        ]
         title = f"{title}  test {args.test_episode}" if count == 1 else title
     else:
         shown = [args.scenario] * count
@@ -127,7 +124,7 @@ def _main(argv: list[str] | None = None) -> int:
         episode = record_episode(
             policy,
             args.out,
-            seed=args.seed,
+            seed=args.eval_seed,
             config=args.config,
             scenario=shown[0],
             view=view,
@@ -142,7 +139,7 @@ def _main(argv: list[str] | None = None) -> int:
         paths = record_episodes(
             policy,
             args.out_dir,
-            seed=args.seed,
+            seed=args.eval_seed,
             episodes=args.episodes,
             config=args.config,
             scenarios=shown,
@@ -156,7 +153,7 @@ def _main(argv: list[str] | None = None) -> int:
             print(path)
         summary = {"videos": [str(p) for p in paths]}
     if args.scenario is None:
-        summary |= {"test_episode": args.test_episode, "seed": args.seed}
+        summary |= {"test_episode": args.test_episode, "seed": args.eval_seed}
         summary |= {"scenario": shown[0]} if count == 1 else {"scenarios": shown}
     if args.json is not None:
         write_json(args.json, summary)

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, add_benchmark, json_object, run
+from qcsac._cli import Parser, add_benchmark, add_eval_seed, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import label_test_scenarios, stderr_progress
@@ -26,9 +26,7 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episodes", type=int, default=TEST_EPISODES, help=f"test episodes to label (default: {TEST_EPISODES})"
     )
-    parser.add_argument(
-        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed, as qcsac.evaluate's (default: 0)"
-    )
+    add_eval_seed(parser, "the test set to label, as qcsac.evaluate's")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     add_benchmark(parser)
     parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")

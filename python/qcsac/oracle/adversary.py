@@ -279,7 +279,7 @@ def _main(argv: list[str] | None = None) -> int:
     import json
     from pathlib import Path
 
-    from qcsac._cli import Parser, add_benchmark, json_object
+    from qcsac._cli import Parser, add_benchmark, add_eval_seed, json_object
     from qcsac._io import write_json
     from qcsac.scoring import TEST_EPISODES
 
@@ -292,9 +292,7 @@ def _main(argv: list[str] | None = None) -> int:
         help="which avoidable scenarios: the first N (default), or the N whose last obstacle is farthest "
         "(most room to stop before it)",
     )
-    parser.add_argument(
-        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)"
-    )
+    add_eval_seed(parser, "the labelled test set")
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help="labelled test episodes to draw from")
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
     parser.add_argument(

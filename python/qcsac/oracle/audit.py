@@ -287,16 +287,14 @@ def sheet(
 def _main(argv: list[str] | None = None) -> int:
     from pathlib import Path
 
-    from qcsac._cli import Parser, add_benchmark, json_object
+    from qcsac._cli import Parser, add_benchmark, add_eval_seed, json_object
     from qcsac._io import write_json
     from qcsac.oracle.labels import labels_for
     from qcsac.scoring import TEST_EPISODES
 
     parser = Parser(prog="python -m qcsac.oracle.audit", description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--scenarios", type=int, default=200, help="avoidable test scenarios to audit (default 200)")
-    parser.add_argument(
-        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed of the labelled test set (default 0)"
-    )
+    add_eval_seed(parser, "the labelled test set")
     parser.add_argument("--labels", type=Path, default=None, help="oracle label file (default: cached or packaged)")
     parser.add_argument(
         "--episodes",

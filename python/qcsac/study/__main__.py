@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, run
+from qcsac._cli import Parser, UsageError, add_eval_seed, run
 from qcsac._io import write_json
 from qcsac.run_folder import score_file_name
 from qcsac.scoring import TEST_EPISODES
@@ -201,9 +201,7 @@ def _main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="only the runs with these settings (hidden=256 precision=bf16)",
     )
-    parser.add_argument(
-        "--seed", dest="eval_seed", type=int, default=0, help="evaluation seed of the test scenarios (default: 0)"
-    )
+    add_eval_seed(parser, "the test scenarios of the scores")
     parser.add_argument(
         "--episodes",
         type=int,

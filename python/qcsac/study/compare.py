@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from qcsac._cli import Parser, UsageError, run
+from qcsac._cli import Parser, UsageError, add_eval_seed, run
 from qcsac._io import file_digest, write_json
 from qcsac.run_folder import POLICY, read_json, score_file_name
 from qcsac.scoring import TEST_EPISODES
@@ -168,7 +168,7 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--arm", nargs="+", action="append", required=True, metavar=("NAME", "RUN"),
                         help="an arm's name, then its run folders (give --arm once per arm)")  # fmt: skip
     parser.add_argument("--control", required=True, help="the arm the others are compared with")
-    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the scores (default 0)")
+    add_eval_seed(parser, "the test scenarios of the scores")
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help=f"test scenarios (default {TEST_EPISODES})")
     parser.add_argument("--rescore", choices=BENCHMARKS, help="compare the runs' re-scores on this version instead")
     parser.add_argument("--held-out", type=int, nargs=2, metavar=("FIRST", "LAST"),

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from qcsac._cli import Parser, UsageError, run
+from qcsac._cli import Parser, UsageError, add_eval_seed, run
 from qcsac._io import warn, write_json
 from qcsac.extras import require
 from qcsac.run_folder import read_json, score_file_name
@@ -262,7 +262,7 @@ def _written_here(path: Path) -> bool:
 def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog=PROG, description=(__doc__ or "").splitlines()[0])
     parser.add_argument("conditions", type=Path, help="the conditions file (JSON; see the module's docs)")
-    parser.add_argument("--eval-seed", type=int, default=0, help="evaluation seed of the scores (default 0)")
+    add_eval_seed(parser, "the test scenarios of the scores")
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help=f"test scenarios (default {TEST_EPISODES})")
     parser.add_argument("--rescore", choices=BENCHMARKS, help="the runs' re-scores on this version instead")
     parser.add_argument("--plot", type=Path, help="write the figure here (.png, .pdf, .svg)")
