@@ -6,7 +6,7 @@
   than the run has trained, is an error naming it, with nothing rewritten.
 - A resume removes stale temporary files, falls back to the previous checkpoint when the
   latest is unreadable (saying so), and TensorBoard drops the events after the checkpoint.
-- Ctrl-C and SIGTERM write a checkpoint and exit with code 130, leaving no lock.
+- Ctrl-C and SIGTERM write a checkpoint and exit with 128 + the signal (130, 143), leaving no lock.
 - config.json records the git revision, a dirty flag and sha256 digests of the simulator
   config and the demo set (a Minari dataset's by content); a demo set that cannot be read
   leaves no folder behind.
@@ -196,7 +196,9 @@ CHECKPOINT_NAME = "checkpoint.pt"
 @pytest.mark.slow
 @pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_writes_a_checkpoint_and_exits_130(sig: signal.Signals, demo_file: Path, tmp_path: Path) -> None:
+def test_a_signal_writes_a_checkpoint_and_exits_128_plus_its_number(
+    sig: signal.Signals, demo_file: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "qcsac.train", "--demos", str(demo_file), "--out", str(out), *TINY,
            "--episodes", "100000", "--checkpoint-every", "1000"]  # fmt: skip
@@ -206,7 +208,7 @@ def test_a_signal_writes_a_checkpoint_and_exits_130(sig: signal.Signals, demo_fi
         time.sleep(0.2)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + sig.value, err  # 143 for SIGTERM, 130 for SIGINT
     assert f"{sig.name}: stopped at episode" in err and "Traceback" not in err
     assert not (out / ".lock").exists()
     saved = checkpoint.load(out / CHECKPOINT_NAME)

@@ -9,7 +9,7 @@ A mistake in the command (an unknown config key, a missing demo file, a device t
 machine lacks, settings that could never take a gradient step, a folder that cannot be
 written, a flag that conflicts with a resumed run) is one line on stderr and exit
 status 2, before anything is written. Ctrl-C or SIGTERM writes a checkpoint and exits
-with 130, as every command here does.
+with 128 + the signal's number, as a shell reports it: 130 for Ctrl-C, 143 for SIGTERM.
 
 One torch thread per process by default (--threads): a run's matmuls are small. To use
 two cores, run two processes of one thread each: two threads in one process gain ~1.2x
@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import INTERRUPTED, Parser, UsageError, plain, run
+from qcsac._cli import Parser, UsageError, plain, run
 from qcsac._memory import check_fits
 from qcsac.learn import flags
 from qcsac.learn.settings import RESUMABLE, TrainSettings, field_docs
@@ -223,7 +223,7 @@ def _main(argv: list[str] | None = None) -> int:
         return 1
     except TrainingInterruptedError as e:
         print(f"{PROG}: stopped: {e}", file=sys.stderr)
-        return INTERRUPTED
+        return 128 + e.signum  # a shell's status for a stop by that signal: 130 for Ctrl-C, 143 for SIGTERM
     summary |= {
         "out": str(trainer.out),
         "policy": str(trainer.out / POLICY),
@@ -279,7 +279,7 @@ def closing(summary: dict[str, Any], settings: TrainSettings) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: one-line errors (exit 2), Ctrl-C 130 (``--debug`` shows the traceback)."""
+    """Entry point: one-line errors (exit 2), Ctrl-C 130 and SIGTERM 143 (``--debug`` shows the traceback)."""
     return run(_main, argv, PROG)
 
 

@@ -68,6 +68,11 @@ class TrainingDivergedError(RuntimeError):
 class TrainingInterruptedError(Exception):
     """Ctrl-C or SIGTERM stopped the run after writing a checkpoint."""
 
+    def __init__(self, message: str, signum: int) -> None:
+        super().__init__(message)
+        self.signum = signum
+        """The signal that stopped it (a shell reports 128 + this as the exit status)."""
+
 
 def load_demo_set(settings: TrainSettings, observation_size: int, action_size: int) -> tuple[DemoSet, dict[str, str]]:
     """D from the configured (or built-in) demonstrations, with r̄_epi, and where it came
@@ -216,7 +221,8 @@ class Trainer:
                         self.save()
                         raise TrainingInterruptedError(
                             f"{self.stop_signal}: stopped at episode {self.episodes_done} (env step "
-                            f"{self.env_steps}) with a checkpoint; continue with --resume {self.out}"
+                            f"{self.env_steps}) with a checkpoint; continue with --resume {self.out}",
+                            signal.Signals[self.stop_signal],
                         )
                     before = self.episodes_done
                     finished = self._iteration(start)
