@@ -174,3 +174,20 @@ def test_not_a_zip_is_an_error(tmp_path: Path) -> None:
         load(path)
     with pytest.raises(FileNotFoundError):
         load(tmp_path / "missing.npz")
+
+
+def test_text_or_pickled_arrays_are_refused_without_numpys_advice_to_unpickle(
+    tmp_path: Path, dataset: DemoDataset
+) -> None:
+    text = tmp_path / "text.npz"
+    text.write_text("hello")
+    with pytest.raises(DemoFormatError, match="not an .npz archive") as caught:
+        load(text)
+    path = save(tmp_path / "demos.npz", dataset)
+    with np.load(path) as archive:
+        members = {name: archive[name] for name in archive.files}
+    members["settings"] = np.array([{"unsafe": True}], dtype=object)
+    np.savez(tmp_path / "pickled.npz", **members)  # type: ignore[arg-type]
+    with pytest.raises(DemoFormatError, match="holds pickled") as caught_too:
+        load(tmp_path / "pickled.npz")
+    assert "allow_pickle" not in str(caught.value) + str(caught_too.value)

@@ -126,6 +126,10 @@ def load(path: str | os.PathLike[str]) -> DemoDataset:
                 f"no demonstration file at {source} (nor a Minari dataset folder or local dataset id)"
             ) from None
         return minari_export.from_minari(path)
+    if not zipfile.is_zipfile(source):
+        raise DemoFormatError(
+            f"{source}: not a readable demonstration file (not an .npz archive, or truncated or corrupt)"
+        )
     try:
         with np.load(source, allow_pickle=False) as archive:
             missing = [m for m in _MEMBERS if m not in archive.files]
@@ -134,8 +138,13 @@ def load(path: str | os.PathLike[str]) -> DemoDataset:
             members = {m: archive[m] for m in _MEMBERS}
     except DemoFormatError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as err:
-        raise DemoFormatError(f"{source}: not a readable demonstration file (truncated or corrupt): {err}") from err
+    except ValueError as err:
+        if "pickle" not in str(err):
+            raise DemoFormatError(f"{source}: not a readable demonstration file (truncated or corrupt)") from err
+        # numpy's message invites loading it unsafely: a demonstration file never holds objects.
+        raise DemoFormatError(f"{source}: holds pickled (object) arrays, which no demonstration file does") from err
+    except (zipfile.BadZipFile, EOFError, OSError, KeyError) as err:
+        raise DemoFormatError(f"{source}: not a readable demonstration file (truncated or corrupt)") from err
     try:
         return _from_members(members)
     except DemoFormatError as err:
