@@ -187,7 +187,7 @@ def test_text_or_pickled_arrays_are_refused_without_numpys_advice_to_unpickle(
     with np.load(path) as archive:
         members = {name: archive[name] for name in archive.files}
     members["settings"] = np.array([{"unsafe": True}], dtype=object)
-    np.savez(tmp_path / "pickled.npz", **members)  # type: ignore[arg-type]
+    np.savez(tmp_path / "pickled.npz", **members)
     with pytest.raises(DemoFormatError, match="holds pickled") as caught_too:
         load(tmp_path / "pickled.npz")
     assert "allow_pickle" not in str(caught.value) + str(caught_too.value)

@@ -1,6 +1,6 @@
 """One trainer per run folder: a second ``train`` on a folder a live process trains in is
 refused in one line naming that process (exit 2, nothing touched), the lock goes when its
-owner ends (SIGTERM included: exit 130), and a lock left by a dead process is taken over."""
+owner ends (SIGTERM included: exit 143), and a lock left by a dead process is taken over."""
 
 from __future__ import annotations
 
@@ -80,7 +80,7 @@ def test_a_second_train_on_a_live_run_is_refused_naming_its_process(demo_file: P
     finally:
         first.send_signal(signal.SIGTERM)
         _, err = first.communicate(timeout=120)
-    assert first.returncode == 130, err
+    assert first.returncode == 128 + signal.SIGTERM, err
     assert not (out / LOCK).exists()
     stopped_at = len(run_metrics(out))
     (out / LOCK).write_text(f"{dead_pid()}\n")  # as if it had been killed with SIGKILL
@@ -88,3 +88,23 @@ def test_a_second_train_on_a_live_run_is_refused_naming_its_process(demo_file: P
     assert resumed.returncode == 0, resumed.stderr
     assert f"resuming from episode {stopped_at}" in resumed.stdout
     assert not (out / LOCK).exists()
+
+
+@pytest.mark.slow
+def test_a_resume_before_the_first_checkpoint_names_the_live_owner(demo_file: Path, tmp_path: Path) -> None:
+    """Not "no checkpoint": the run is alive, it just has not written one yet."""
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "qcsac.train", "--demos", str(demo_file), "--out", str(out), *TINY,
+               "--episodes", "100000", "--checkpoint-every", "100000"]  # fmt: skip
+    first = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / LOCK).exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not (out / "checkpoint.pt").exists()
+        second = train("--resume", str(out))
+        assert second.returncode == 2 and f"in use by process {first.pid}" in second.stderr, second.stderr
+        assert "no checkpoint" not in second.stderr
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=120)

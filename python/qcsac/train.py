@@ -169,13 +169,14 @@ def resolve_update_path(given: dict[str, Any]) -> dict[str, Any] | None:
 
 
 def _trainer(args: argparse.Namespace, given: dict[str, Any]) -> Any:
-    from qcsac.learn import checkpoint
+    from qcsac.learn import checkpoint, run_lock
     from qcsac.learn.settings import resume_settings
     from qcsac.learn.trainer import Trainer
 
     if args.resume is not None:
         if args.out is not None or args.force:
             raise UsageError("--resume continues the run in its own folder; --out and --force do not apply")
+        run_lock.check_free(args.resume)
         state = checkpoint.load_latest(args.resume / CHECKPOINT)
         settings = resume_settings(state, given)
         check_memory(settings.to_dict())

@@ -66,3 +66,13 @@ class RunLock:
         self.path.unlink(missing_ok=True)
         os.close(self._fd)
         self._fd = None
+
+
+def check_free(folder: Path) -> None:
+    """A :class:`RunFolderBusyError` naming the owner where a live process trains in
+    ``folder`` (checked before anything else is said of the run, so that a resume of a run
+    still before its first checkpoint names its owner rather than the missing checkpoint)."""
+    if folder.is_dir():
+        probe = RunLock(folder)
+        probe.acquire()
+        probe.release()
