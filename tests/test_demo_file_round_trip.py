@@ -181,7 +181,7 @@ def test_text_or_pickled_arrays_are_refused_without_numpys_advice_to_unpickle(
 ) -> None:
     text = tmp_path / "text.npz"
     text.write_text("hello")
-    with pytest.raises(DemoFormatError, match="not an .npz archive") as caught:
+    with pytest.raises(DemoFormatError, match=r"not an \.npz archive") as caught:
         load(text)
     path = save(tmp_path / "demos.npz", dataset)
     with np.load(path) as archive:

@@ -160,11 +160,25 @@ def test_a_missing_resume_or_demo_set_is_one_line_without_a_stray_suffix(
 
 
 def scalars(tb: Path, tag: str) -> list[tuple[int, float]]:
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # type: ignore[import-untyped]
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     acc = EventAccumulator(str(tb))
     acc.Reload()
     return [(e.step, e.value) for e in acc.Scalars(tag)]
+
+
+def raw_values(tb: Path, tag: str) -> list[float]:
+    """Every value of ``tag`` in every event file, with no purge applied."""
+    from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
+    from tensorboard.util import tensor_util
+
+    values = []
+    for path in sorted(tb.glob("events.out.tfevents.*")):
+        for event in EventFileLoader(str(path)).Load():
+            for v in event.summary.value:
+                if v.tag == tag:
+                    values.append(float(tensor_util.make_ndarray(v.tensor)) if v.HasField("tensor") else v.simple_value)
+    return values
 
 
 @pytest.mark.slow
@@ -188,6 +202,8 @@ def test_corrupt_checkpoint_falls_back_stale_files_go_and_tensorboard_is_cut_bac
     assert [step for step, _ in logged] == [int(r["env_steps"]) for r in run_metrics(straight)]
     assert logged == scalars(straight / "tb", "train/return")
     assert [value for _, value in scalars(split / "tb", "train/episode")] == [1, 2, 3, 4]
+    # Read raw, as any reader other than TensorBoard's does: no episode twice either.
+    assert sorted(raw_values(split / "tb", "train/episode")) == [1, 2, 3, 4]
 
 
 CHECKPOINT_NAME = "checkpoint.pt"

@@ -1,8 +1,9 @@
 """A run directory: the whole config, the per-episode metrics CSV and TensorBoard events.
 
-On resume the CSV is rewritten atomically up to the checkpoint's episode and TensorBoard
-drops the events after it (``purge_step``), so a resumed run's logs equal an
-uninterrupted one's. TensorBoard's x-axis is env steps (as SB3's and most RL logs'),
+On resume the CSV is rewritten atomically up to the checkpoint's episode and the
+TensorBoard event files are cut back to it (rewritten atomically without the later
+events), so a resumed run's logs equal an uninterrupted one's in any reader, not only in
+TensorBoard's own, which honours ``purge_step``. TensorBoard's x-axis is env steps (as SB3's and most RL logs'),
 the episode a scalar beside the others, with the training rate ``train/fps``.
 What produced the run is ``qcsac.learn.provenance``'s.
 """
@@ -14,7 +15,30 @@ import os
 from pathlib import Path
 from typing import Any
 
+from qcsac._io import write_atomic
 from qcsac.run_folder import ACTOR_GRADIENT_METRICS, METRICS, METRICS_FILE, TENSORBOARD, read_metrics, write_metrics
+
+
+def cut_back_events(folder: Path, keep_steps: int) -> None:
+    """Rewrites each TensorBoard event file in ``folder`` without the events logged after env
+    step ``keep_steps`` (the ones a resume logs again); files left unchanged are not touched."""
+    import io
+
+    from tensorboard.backend.event_processing.event_file_loader import RawEventFileLoader
+    from tensorboard.compat.proto.event_pb2 import Event
+    from tensorboard.summary.writer.record_writer import RecordWriter
+
+    for path in sorted(folder.glob("events.out.tfevents.*")):
+        # Raw records, copied as they are: the parsed loader would rewrite scalars as tensors.
+        records = list(RawEventFileLoader(str(path)).Load())
+        kept = [r for r in records if not (e := Event.FromString(r)).HasField("summary") or e.step <= keep_steps]
+        if len(kept) == len(records):
+            continue
+        data = io.BytesIO()
+        writer = RecordWriter(data)
+        for record in kept:
+            writer.write(record)
+        write_atomic(path, data.getvalue())
 
 
 class RunLog:
@@ -36,6 +60,8 @@ class RunLog:
 
             # Steps are env steps: everything logged after the checkpoint's goes.
             purge = None if keep_steps is None else keep_steps + 1
+            if keep_steps is not None:
+                cut_back_events(out / TENSORBOARD, keep_steps)
             self.tb: Any = SummaryWriter(str(out / TENSORBOARD), purge_step=purge)
         except ImportError:  # tensorboard is a dependency; a broken install should not stop training
             self.tb = None
