@@ -165,3 +165,19 @@ def test_the_vector_env_takes_the_specs_limit_and_refuses_another() -> None:
     assert steps == 600 and truncated.all() and not terminated.any() and list(info["outcome"]) == ["timeout"] * N
     with pytest.raises(ValueError, match="max_episode_steps 100: this env's episodes end at step 600"):
         make(AutoresetMode.NEXT_STEP, max_episode_steps=100)
+
+
+def test_making_the_papers_version_says_nothing_of_upgrading() -> None:
+    """gymnasium warns that an id with a higher version is "out of date"; v2 is the paper's
+    rule, chosen on purpose, so the package hides that one warning (and nothing else)."""
+    from qcsac.envs import ENV_IDS, quiet_version_warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")  # as `python -W always` or a test runner would
+        quiet_version_warnings()  # what importing qcsac does, after the interpreter's filters
+        for id_ in ENV_IDS:
+            gym.make(id_).close()
+        warnings.warn("another warning still shows", UserWarning, stacklevel=1)
+    messages = [str(w.message) for w in caught]
+    assert not any("out of date" in m for m in messages), messages
+    assert "another warning still shows" in messages

@@ -22,6 +22,9 @@ gymnasium names the current ids when asked for it.
 
 from __future__ import annotations
 
+import re
+import warnings
+
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -55,8 +58,16 @@ def of_version(env: Callable[..., E], benchmark: str) -> Callable[..., E]:
     return make
 
 
+def quiet_version_warnings() -> None:
+    """Hides gymnasium's "is out of date, consider upgrading" for the older ids: each version
+    is a benchmark of its own (v2 is the paper's rule), chosen on purpose."""
+    for id_ in ENV_IDS[:-1]:
+        warnings.filterwarnings("ignore", message=rf".*The environment {re.escape(id_)} is out of date")
+
+
 def register_envs() -> None:
     """Registers the env ids once (a second call is a no-op)."""
+    quiet_version_warnings()
     for benchmark, id_ in zip(BENCHMARKS, ENV_IDS):
         if id_ in gym.registry:
             continue
