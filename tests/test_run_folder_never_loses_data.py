@@ -406,7 +406,7 @@ def test_the_bar_restarts_when_learning_starts_and_counts_each_episode_once(monk
     monkeypatch.setattr(sys, "stderr", terminal)
     shown = Progress(total=10, done=0, learning=False, status_every=2, show=True)
     for k in range(10):
-        row = {"return": float(k), "outcome": "success" if k % 2 else "spin"}
+        row = {"return": float(k), "outcome": "success" if k % 2 else "spin", "length": 50}
         shown.episodes_ended([row], k, k + 1, env_steps=50 * (k + 1), updates=10 * (k >= 5), last_eval=None)
     shown.close()
     frames = [f for f in terminal.getvalue().replace("\r", "\n").splitlines() if "ep" in f]
@@ -445,3 +445,22 @@ def test_with_both_checkpoints_unreadable_the_error_names_both(
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "checkpoint.pt is truncated" in err and "checkpoint.prev.pt is truncated" in err
     assert "no checkpoint of this run can be read" in err
+
+
+def test_the_time_left_counts_env_steps_at_the_recent_episode_length(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Episodes lengthen as the policy learns: 97 left at the recent 300 steps each, at
+    100 steps/s, are about 5 minutes, at most 10 at the 600-step time limit; before a rate is
+    known (the first status line after a resume) the line says so instead of 0 steps/s."""
+    from qcsac.learn import progress
+
+    clock = iter(float(t) for t in range(1000))
+    monkeypatch.setattr("qcsac.learn.progress.time.perf_counter", lambda: next(clock))
+    shown = progress.Progress(total=200, done=99, learning=True, status_every=1, show=False, episode_steps=600)
+    row = {"return": 1.0, "outcome": "success", "length": 300}
+    shown.episodes_ended([row], 99, 100, env_steps=0, updates=1, last_eval=None)
+    assert shown.eta() == "eta -" and shown._speed() == "rate - (one episode so far)"
+    for k in range(1, 4):  # one episode of 300 steps every 3 s: 100 steps/s
+        next(clock), next(clock)
+        shown.episodes_ended([row], 99 + k, 100 + k, env_steps=300 * k, updates=1, last_eval=None)
+    assert shown.rate.fps == pytest.approx(100.0)
+    assert shown.eta() == "eta 5 min, at most 10 min"  # 97 episodes × 300 (or 600) steps at 100 steps/s

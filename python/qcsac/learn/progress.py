@@ -1,7 +1,12 @@
-"""What a training run shows while it runs: on a terminal a tqdm bar (its ETA starts over
-once learning starts, because the episodes before it are fast), elsewhere a status line
-every ``status_every`` episodes on stderr; each held-out evaluation as a line; the rate
-over the last 30 s, not since the start."""
+"""What a training run shows while it runs: on a terminal a tqdm bar (restarted once learning
+starts, because the episodes before it are fast), elsewhere a status line every
+``status_every`` episodes on stderr; each held-out evaluation as a line; the rate over the
+last 30 s, not since the start.
+
+The time left is estimated in env steps, not episodes: episodes lengthen as the policy
+learns to survive, so a per-episode estimate made early runs short. It is the episodes left
+at the recent episode length over the recent rate, with the bound at the time limit's length
+beside it ("eta 12 min, at most 40")."""
 
 from __future__ import annotations
 
@@ -40,16 +45,22 @@ class Rate:
 class Progress:
     """The bar or the status lines of one run (nothing at all with ``show=False``)."""
 
-    def __init__(self, total: int, done: int, learning: bool, status_every: int, show: bool) -> None:
+    def __init__(
+        self, total: int, done: int, learning: bool, status_every: int, show: bool, episode_steps: int | None = None
+    ) -> None:
+        """``episode_steps``: the most steps an episode can take (the bound of the time left)."""
         self.total, self.status_every, self.show, self.learning = total, status_every, show, learning
+        self.done, self.episode_steps = done, episode_steps
         self.bar = self._bar(done) if show and sys.stderr.isatty() else None
-        self.recent: deque[tuple[float, bool]] = deque(maxlen=100)
+        self.recent: deque[tuple[float, bool, int]] = deque(maxlen=100)
         self.rate = Rate()
 
     def _bar(self, done: int) -> Any:
         from tqdm import tqdm
 
-        return tqdm(total=self.total, initial=done, unit="ep", dynamic_ncols=True, smoothing=0.05)
+        # tqdm's own remaining time counts episodes; ours (in the postfix) counts env steps.
+        form = "{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}, {rate_fmt}{postfix}]"
+        return tqdm(total=self.total, initial=done, unit="ep", dynamic_ncols=True, smoothing=0.05, bar_format=form)
 
     def episodes_ended(
         self,
@@ -63,7 +74,8 @@ class Progress:
         """Notes one iteration's ended episodes (``rows``, taking the count from ``before`` to
         ``done``); returns the windowed rate where any ended."""
         for row in rows:
-            self.recent.append((float(row["return"]), row["outcome"] == Outcome.SUCCESS.label))
+            self.recent.append((float(row["return"]), row["outcome"] == Outcome.SUCCESS.label, int(row["length"])))
+        self.done = done
         fps = self.rate.add(time.perf_counter(), env_steps) if rows else None
         if self.bar is not None and not self.learning and updates > 0:
             self.learning = True
@@ -95,23 +107,47 @@ class Progress:
     def _means(self) -> dict[str, str]:
         if not self.recent:
             return {"ret": "-", "success": "-"}
-        returns, successes = zip(*self.recent)
+        returns, successes, _ = zip(*self.recent)
         return {"ret": f"{np.mean(returns):.1f}", "success": f"{np.mean(successes):.2f}"}
+
+    def eta(self) -> str:
+        """The time left, at the recent episode length and, beside it, at the time limit's."""
+        if self.rate.window_s <= 0 or self.rate.fps <= 0 or not self.recent:
+            return "eta -"
+        left = max(self.total - self.done, 0)
+        length = float(np.mean([n for _, _, n in self.recent]))
+        line = f"eta {_minutes(left * length / self.rate.fps)}"
+        if self.episode_steps is not None and self.episode_steps > length:
+            line += f", at most {_minutes(left * self.episode_steps / self.rate.fps)}"
+        return line
+
+    def _speed(self) -> str:
+        if self.rate.window_s <= 0:
+            return "rate - (one episode so far)"
+        return f"{self.rate.fps:.0f} steps/s (last {self.rate.window_s:.0f} s)"
 
     def _postfix(self, env_steps: int) -> str:
         means = self._means()
-        return f"steps {env_steps} | {self.rate.fps:.0f}/s | ret {means['ret']} | succ {means['success']}"
+        fps = f"{self.rate.fps:.0f}/s" if self.rate.window_s > 0 else "-/s"
+        return f"steps {env_steps} | {fps} | {self.eta()} | ret {means['ret']} | succ {means['success']}"
 
     def _status_line(self, done: int, env_steps: int, last_eval: tuple[int, float] | None) -> str:
         means = self._means()
         line = (
-            f"episode {done}/{self.total} | env steps {env_steps} | "
-            f"{self.rate.fps:.0f} steps/s (last {self.rate.window_s:.0f} s) | return {means['ret']} | "
-            f"success {means['success']} (last {len(self.recent)})"
+            f"episode {done}/{self.total} | env steps {env_steps} | {self._speed()} | {self.eta()} | "
+            f"return {means['ret']} | success {means['success']} (last {len(self.recent)})"
         )
         if last_eval is not None:
             line += f" | held-out success {last_eval[1]:.3f} (episode {last_eval[0]})"
         return line
+
+
+def _minutes(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def crossed(before: int, after: int, every: int) -> bool:

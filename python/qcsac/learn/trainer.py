@@ -56,7 +56,7 @@ from qcsac.run_folder import (
     write_summary,
 )
 from qcsac.scoring import held_out_sim_seed, play_episodes, summarize
-from qcsac.sim import BatchSim, Outcome
+from qcsac.sim import BatchSim, Outcome, episode_steps
 
 FORMAT = 2
 
@@ -211,7 +211,9 @@ class Trainer:
         episodes on stderr. Raises :class:`TrainingInterruptedError` after Ctrl-C or SIGTERM
         (with a checkpoint written)."""
         s = self.settings
-        shown = Progress(s.episodes, self.episodes_done, self.updates > 0, s.status_every, progress)
+        shown = Progress(
+            s.episodes, self.episodes_done, self.updates > 0, s.status_every, progress, episode_steps(self.sim.config())
+        )
         start = time.perf_counter() - self.wall
         try:
             with self._stop_requests():
