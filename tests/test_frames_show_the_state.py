@@ -293,23 +293,34 @@ def test_the_car_is_anti_aliased_and_its_heading_shows_above_the_velocity() -> N
     assert ((blue > 40) & ~pure).sum() > 30
 
 
-def test_hud_shows_return_reward_terms_cross_track_and_the_next_obstacle_ahead() -> None:
+def test_hud_shows_return_reward_terms_cross_track_and_the_obstacle_beside_or_ahead() -> None:
     from qcsac.topdown import obstacle_gap
 
     hud = Hud(step=3, time=0.15, speed=19.4, side_slip=0.0, yaw_rate=0.0, steer_wheel_angle=0.0,
               episode_return=12.34, reward_terms=(0.5, 0.97, 0.8, 0.0), cross_track=-1.25)  # fmt: skip
-    row = dict(hud.reward_readouts(4.0))
+    row = dict(hud.reward_readouts(("ahead", 4.0)))
     assert row == {"return": "+12.3", "R_safe": "+0.50", "R_prog": "+0.97", "R_aux": "+0.80", "R_term": "0.00",
-                   "d": "−1.25 m", "obstacle": "4.0 m"}  # fmt: skip
-    # The gap from the car's nearest corner to a box, by hand: corners at x ≤ 2, box from x = 5.
-    scene = {"car": np.array([[2.0, 1.0], [2.0, -1.0], [-2.0, -1.0], [-2.0, 1.0]]),
-             "obstacles": np.array([[5.0, -0.5, 9.5, 0.5], [1.0, 4.0, 3.0, 6.0]])}  # fmt: skip
-    assert obstacle_gap(scene) == pytest.approx(3.0)
-    assert obstacle_gap({"car": scene["car"], "obstacles": np.zeros((0, 4))}) is None
-    # Only what is ahead counts: a box the car has passed is no obstacle, however near;
-    # one beside the car (its far end past the car's rear) still is.
+                   "d": "−1.25 m", "obstacle ahead": "4.0 m"}  # fmt: skip
+    # The gap from the car's nearest corner to a box, by hand: corners at x in [-2, 2], a box
+    # ahead from x = 5 (3 m), another up the road to the left (x 1–3, overlapping the car).
+    car = np.array([[2.0, 1.0], [2.0, -1.0], [-2.0, -1.0], [-2.0, 1.0]])
+    ahead = np.array([[5.0, -1.5, 9.5, 1.5]])
+    assert obstacle_gap({"car": car, "obstacles": ahead}) == ("ahead", pytest.approx(3.0))
+    assert obstacle_gap({"car": car, "obstacles": np.zeros((0, 4))}) is None
+    # A box the car has passed is no obstacle, however near; one beside the car (their spans
+    # along the road overlap) is the one that matters, and is called so.
     behind = np.array([[-9.0, -0.5, -2.5, 0.5]])
-    assert obstacle_gap({"car": scene["car"], "obstacles": behind}) is None
-    assert obstacle_gap({"car": scene["car"], "obstacles": np.vstack([behind, scene["obstacles"]])}) == 3.0
+    assert obstacle_gap({"car": car, "obstacles": behind}) is None
+    assert obstacle_gap({"car": car, "obstacles": np.vstack([behind, ahead])}) == ("ahead", 3.0)
     beside = np.array([[-3.0, 2.0, 0.0, 3.0]])
-    assert obstacle_gap({"car": scene["car"], "obstacles": np.vstack([behind, beside])}) == pytest.approx(1.0)
+    assert obstacle_gap({"car": car, "obstacles": np.vstack([behind, ahead, beside])}) == ("beside", pytest.approx(1.0))
+
+
+def test_a_long_caption_fits_the_panel() -> None:
+    """The policy's path as the caption used to run off the frame's right edge."""
+    from qcsac.topdown import _font, fitted
+
+    long = "runs/study-v3/qcsac-full-s0-426f6c/at-3000/policy.pt, test episode 16, seed 0"
+    text, size = fitted(long, 14, 200)
+    assert _font(size)[0].getlength(text) <= 200 and text.endswith("seed 0") and text.startswith("…")
+    assert fitted("qcsac s0", 14, 200) == ("qcsac s0", 14)

@@ -173,8 +173,9 @@ class Hud:
             ("wheel", f"{_signed(math.degrees(self.steer_wheel_angle), 0)}°"),
         ]
 
-    def reward_readouts(self, obstacle_gap: float | None) -> list[tuple[str, str]]:
-        """The third row: return so far, the reward terms, cross-track error, the next obstacle ahead."""
+    def reward_readouts(self, obstacle_gap: tuple[str, float] | None) -> list[tuple[str, str]]:
+        """The third row: return so far, the reward terms, cross-track error, and the obstacle
+        beside the car or, with none beside, the next one ahead (:func:`obstacle_gap`)."""
         row = []
         if self.episode_return is not None:
             row.append(("return", _signed(self.episode_return)))
@@ -183,7 +184,8 @@ class Hud:
         if self.cross_track is not None:
             row.append(("d", f"{_signed(self.cross_track, 2)} m"))
         if obstacle_gap is not None:
-            row.append(("obstacle", f"{obstacle_gap:.1f} m"))
+            where, gap = obstacle_gap
+            row.append((f"obstacle {where}", f"{gap:.1f} m"))
         return row
 
     def banner(self) -> str | None:
@@ -270,20 +272,22 @@ def _draw_car(image: Image.Image, scene: Mapping[str, Any], view: View, pixels: 
     return Image.alpha_composite(image.convert("RGBA"), small).convert("RGB")
 
 
-def obstacle_gap(scene: Mapping[str, Any]) -> float | None:
-    """The distance from the car's footprint corners to the nearest obstacle box still ahead
-    [m] (0 when a corner is inside one); None when none is ahead.
-
-    Ahead means down the road (+x): a box whose far end is not yet behind the car's
-    rearmost corner, so one beside the car still counts and one the car has passed does not."""
+def obstacle_gap(scene: Mapping[str, Any]) -> tuple[str, float] | None:
+    """The obstacle that matters now and the distance to it [m] from the car's footprint
+    corners (0 when a corner is inside one): ``("beside", gap)`` for the nearest box the car
+    is alongside (their spans along the road overlap), else ``("ahead", gap)`` for the
+    nearest box wholly in front of the car; None when there is neither (every box passed)."""
     corners = np.asarray(scene["car"], dtype=np.float64)[:, None, :]
     boxes = np.asarray(scene["obstacles"], dtype=np.float64).reshape(-1, 4)
-    boxes = boxes[boxes[:, 2] >= corners[:, 0, 0].min()]
-    if not len(boxes):
-        return None
-    dx = np.maximum(np.maximum(boxes[None, :, 0] - corners[..., 0], corners[..., 0] - boxes[None, :, 2]), 0.0)
-    dy = np.maximum(np.maximum(boxes[None, :, 1] - corners[..., 1], corners[..., 1] - boxes[None, :, 3]), 0.0)
-    return float(np.hypot(dx, dy).min())
+    rear, front = corners[:, 0, 0].min(), corners[:, 0, 0].max()
+    beside = boxes[(boxes[:, 2] >= rear) & (boxes[:, 0] <= front)]
+    ahead = boxes[boxes[:, 0] > front]
+    for where, chosen in (("beside", beside), ("ahead", ahead)):
+        if len(chosen):
+            dx = np.maximum(np.maximum(chosen[None, :, 0] - corners[..., 0], corners[..., 0] - chosen[None, :, 2]), 0.0)
+            dy = np.maximum(np.maximum(chosen[None, :, 1] - corners[..., 1], corners[..., 1] - chosen[None, :, 3]), 0.0)
+            return where, float(np.hypot(dx, dy).min())
+    return None
 
 
 @functools.lru_cache(maxsize=8)
@@ -295,6 +299,19 @@ def _font(size: int) -> tuple[ImageFont.FreeTypeFont | ImageFont.ImageFont, bool
         return ImageFont.load_default(size=size), False
 
 
+def fitted(text: str, size: int, room: float) -> tuple[str, int]:
+    """``text`` and a font size that fit ``room`` pixels: smaller type down to 60% of ``size``,
+    then the start elided ("…s0-426f6c/policy.pt"), since a caption's end says the most."""
+    for s in range(size, max(1, round(0.6 * size)) - 1, -1):
+        if _font(s)[0].getlength(text) <= room:
+            return text, s
+    s = max(1, round(0.6 * size))
+    font = _font(s)[0]
+    while len(text) > 1 and font.getlength("…" + text) > room:
+        text = text[1:]
+    return "…" + text, s
+
+
 def _text(draw: ImageDraw.ImageDraw, xy: tuple[float, float], text: str, size: int, fill: tuple[int, int, int]) -> None:
     font, full = _font(size)
     if not full:
@@ -303,7 +320,12 @@ def _text(draw: ImageDraw.ImageDraw, xy: tuple[float, float], text: str, size: i
 
 
 def _draw_panel(
-    draw: ImageDraw.ImageDraw, view: View, top: int, hud: Hud | None, time: float, gap: float | None = None
+    draw: ImageDraw.ImageDraw,
+    view: View,
+    top: int,
+    hud: Hud | None,
+    time: float,
+    gap: tuple[str, float] | None = None,
 ) -> None:
     """The readouts on the panel's first row, the two action bars on its second, the
     return, reward terms, cross-track error and the next obstacle ahead on its third."""
@@ -336,7 +358,9 @@ def _draw_panel(
     _text(draw, (steer_left, bar_top + bar_height + 2), "left", label_size, (170, 170, 176))
     _text(draw, (steer_left + bar_width - 3 * label_size, bar_top + bar_height + 2), "right", label_size, TEXT)
     if hud.title:
-        _text(draw, (steer_left + bar_width + 2 * pad, bar_top), hud.title, label_size, TEXT)
+        left = steer_left + bar_width + 2 * pad
+        title, title_size = fitted(hud.title, label_size, width - pad - left)
+        _text(draw, (left, bar_top), title, title_size, TEXT)
     third = bar_top + bar_height + round(2.2 * unit)
     row = hud.reward_readouts(gap)
     column = (width - 2 * pad) / max(len(row), 8)
