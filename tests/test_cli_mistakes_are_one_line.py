@@ -270,3 +270,28 @@ def test_an_evaluation_seed_out_of_range_is_refused_as_typed(
     status = importlib.import_module(module).main(["--seed", seed])
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and "--seed" in err and "[0, 2**62)" in err and words in err, err
+
+
+def test_evaluate_and_render_take_the_policy_either_way(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """evaluate took the policy first and render as --policy: both take both now."""
+    from qcsac import evaluate
+
+    policy = str(Path(__file__).resolve().parents[1] / "results/v3-pilot/runs/qcsac-full-s0-5ad72e")
+    for argv in ([policy], ["--policy", policy]):
+        assert evaluate.main([*argv, "--episodes", "2", "--no-oracle", "--threads", "1"]) == 0
+    out = tmp_path / "e.gif"
+    assert render.main(["zero", "--out", str(out), "--scenario", '{"kick_impulse": 1400.0}']) == 0 and out.exists()
+    capsys.readouterr()
+    status = exit_status(lambda: render.main(["zero", "--policy", "random", "--out", str(tmp_path / "x.gif")]))
+    one_line_error(capsys, status, render.PROG, "two policies given: zero and --policy random")
+    status = exit_status(lambda: evaluate.main(["--episodes", "2"]))
+    one_line_error(capsys, status, "python -m qcsac.evaluate", "no policy given")
+
+
+def test_videos_default_to_gif_everywhere(capsys: pytest.CaptureFixture[str]) -> None:
+    from qcsac import evaluate
+
+    assert render.parse_args(["--out-dir", "v"]).format == "gif"
+    assert render.parse_args([]).out.suffix == ".gif"
+    assert evaluate.main(["--help"]) == 0
+    assert "(default: gif" in " ".join(capsys.readouterr().out.split())

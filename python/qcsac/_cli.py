@@ -88,6 +88,25 @@ def add_eval_seed(parser: argparse.ArgumentParser, what: str = "which test set")
     )
 
 
+def add_policy(parser: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
+    """The policy a command plays, as the first argument or as ``--policy`` (either spelling in
+    every command that takes one); :func:`chosen_policy` reads it."""
+    parser.add_argument("policy", nargs="?", default=None, metavar="POLICY", help=what)
+    parser.add_argument("--policy", dest="policy_flag", default=None, metavar="POLICY", help="the same, as an option")
+    parser.set_defaults(policy_default=default)
+
+
+def chosen_policy(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str:
+    """The policy :func:`add_policy`'s arguments name (an error if none or two different)."""
+    first, flag = args.policy, args.policy_flag
+    if first is not None and flag is not None and first != flag:
+        parser.error(f"two policies given: {first} and --policy {flag}")
+    chosen = first or flag or args.policy_default
+    if chosen is None:
+        parser.error("no policy given: name it first (POLICY) or with --policy")
+    return str(chosen)
+
+
 def json_object(text: str) -> dict[str, Any]:
     """An argparse type: a JSON object (``--config '{"road": {"friction": 1.0}}'``)."""
     try:

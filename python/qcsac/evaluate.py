@@ -15,10 +15,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, add_policy, chosen_policy, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy, scoring_benchmark, trained_benchmark
+from qcsac.recording import FORMATS
 from qcsac.scoring import TEST_EPISODES, evaluation_scenarios, score, test_sim_seed
 from qcsac.sim import Outcome, check_num_envs, rules
 
@@ -78,7 +79,7 @@ def record_videos(
 
 def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m qcsac.evaluate", description=__doc__.splitlines()[0])
-    parser.add_argument("checkpoint", type=Path, help="run directory, policy.pt, checkpoint.pt or an SB3 model zip")
+    add_policy(parser, "the policy to score: a run directory, policy.pt, checkpoint.pt or an SB3 model zip")
     parser.add_argument("--episodes", type=int, default=TEST_EPISODES, help=f"test episodes (default: {TEST_EPISODES})")
     add_eval_seed(parser)
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
@@ -95,9 +96,15 @@ def _main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--video", type=Path, default=None, help="record some evaluated episodes in this folder")
     parser.add_argument("--video-episodes", type=int, default=6, help="how many, failures and successes (default: 6)")
-    parser.add_argument("--video-format", choices=("mp4", "gif"), default="mp4", help="video format (default: mp4)")
+    parser.add_argument(
+        "--video-format",
+        choices=FORMATS,
+        default="gif",
+        help="video format (default: gif, as render's; mp4 needs ffmpeg)",
+    )
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     args = parser.parse_args(argv)
+    args.checkpoint = Path(chosen_policy(parser, args))
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
     check_num_envs(args.episodes, "--episodes")  # one env per test episode

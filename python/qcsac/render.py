@@ -22,7 +22,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, add_policy, chosen_policy, json_object, run
 from qcsac._io import write_json
 from qcsac._memory import check_fits
 from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
@@ -48,9 +48,7 @@ def policy_from(name: str, seed: int, config: dict[str, Any] | None) -> Policy:
 def parse_args(argv: list[str] | None = None) -> Any:
     """The command line."""
     parser = Parser(prog=PROG, description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--policy", default="zero", help="zero, random, demonstrator, or a trained policy's path (default zero)"
-    )
+    add_policy(parser, "zero, random, demonstrator, or a trained policy's path (default zero)", default="zero")
     add_eval_seed(parser, "whose test episodes are shown, as qcsac.evaluate's, and the random driver's")
     parser.add_argument(
         "--test-episode",
@@ -63,7 +61,12 @@ def parse_args(argv: list[str] | None = None) -> Any:
     target.add_argument("--out", type=Path, help="one episode to this .gif or .mp4 (default runs/episode.gif)")
     target.add_argument("--out-dir", type=Path, help="--episodes videos into this folder, named by index and outcome")
     parser.add_argument("--episodes", type=int, default=1, help="episodes for --out-dir (default 1)")
-    parser.add_argument("--format", choices=FORMATS, default="mp4", help="video format for --out-dir (default mp4)")
+    parser.add_argument(
+        "--format",
+        choices=FORMATS,
+        default="gif",
+        help="video format for --out-dir (default gif, as --out's; mp4 needs ffmpeg)",
+    )
     parser.add_argument("--sheet", type=Path, help="with --out: also write the episode's contact sheet (PNG)")
     parser.add_argument("--sheets", action="store_true", help="with --out-dir: a contact sheet beside each video")
     parser.add_argument("--camera", choices=("follow", "fixed"), default="follow", help="follow the car or hold still")
@@ -74,6 +77,7 @@ def parse_args(argv: list[str] | None = None) -> Any:
     add_benchmark(parser, unset="a trained policy's own, else v3")
     parser.add_argument("--json", type=Path, help="also write the episode summary here")
     args = parser.parse_args(argv)
+    args.policy = chosen_policy(parser, args)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
     if args.out is not None and args.out.suffix not in (".gif", ".mp4"):
