@@ -305,7 +305,7 @@ def test_hud_shows_return_reward_terms_cross_track_and_the_obstacle_beside_or_ah
     # ahead from x = 5 (3 m), another up the road to the left (x 1–3, overlapping the car).
     car = np.array([[2.0, 1.0], [2.0, -1.0], [-2.0, -1.0], [-2.0, 1.0]])
     ahead = np.array([[5.0, -1.5, 9.5, 1.5]])
-    assert obstacle_gap({"car": car, "obstacles": ahead}) == ("ahead", pytest.approx(3.0))
+    assert obstacle_gap({"car": car, "obstacles": ahead}) == ("ahead", 3.0)
     assert obstacle_gap({"car": car, "obstacles": np.zeros((0, 4))}) is None
     # A box the car has passed is no obstacle, however near; one beside the car (their spans
     # along the road overlap) is the one that matters, and is called so.
@@ -313,7 +313,7 @@ def test_hud_shows_return_reward_terms_cross_track_and_the_obstacle_beside_or_ah
     assert obstacle_gap({"car": car, "obstacles": behind}) is None
     assert obstacle_gap({"car": car, "obstacles": np.vstack([behind, ahead])}) == ("ahead", 3.0)
     beside = np.array([[-3.0, 2.0, 0.0, 3.0]])
-    assert obstacle_gap({"car": car, "obstacles": np.vstack([behind, ahead, beside])}) == ("beside", pytest.approx(1.0))
+    assert obstacle_gap({"car": car, "obstacles": np.vstack([behind, ahead, beside])}) == ("beside", 1.0)
 
 
 def test_a_long_caption_fits_the_panel() -> None:
