@@ -295,3 +295,21 @@ def test_videos_default_to_gif_everywhere(capsys: pytest.CaptureFixture[str]) ->
     assert render.parse_args([]).out.suffix == ".gif"
     assert evaluate.main(["--help"]) == 0
     assert "(default: gif" in " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize(
+    ("text", "words"), [("{not json", "not JSON"), ('{"rows": []}', "not the Rust benchmark's JSON")]
+)
+def test_bench_compare_reads_its_file_before_measuring(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, words: str
+) -> None:
+    import time
+
+    from qcsac.bench import simulator
+
+    bad = tmp_path / "bad.json"
+    bad.write_text(text)
+    start = time.perf_counter()
+    status = simulator.main(["--compare", str(bad)])
+    one_line_error(capsys, status, simulator.PROG, f"--compare {bad}", words)
+    assert time.perf_counter() - start < 5.0  # the benchmark's minute never started

@@ -297,12 +297,23 @@ def run(seconds: float, thread_counts: list[int], rounds: int = 3, simd_ab: bool
     }
 
 
-def compare(summary: dict[str, Any], rust_json: Path) -> None:
+def rust_rates(rust_json: Path) -> dict[tuple[int, int], float]:
+    """The Rust benchmark's single-process rates by (num_envs, threads), read before anything
+    is measured: a file that is not one is a one-line error naming it."""
+    try:
+        rows = json.loads(rust_json.read_text())["sim"]
+        return {(r["num_envs"], r["threads"]): float(r["env_steps_per_s"]) for r in rows if r.get("processes", 1) == 1}
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"--compare {rust_json}: not JSON ({err})") from None
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(
+            f"--compare {rust_json}: not the Rust benchmark's JSON (`cargo bench -p vehicle_sim --bench "
+            'throughput -- --json PATH`: a "sim" list of num_envs, threads, env_steps_per_s)'
+        ) from None
+
+
+def compare(summary: dict[str, Any], rust: dict[tuple[int, int], float]) -> None:
     """Prints each BatchSim rate as a share of the Rust benchmark's at the same size."""
-    rust: dict[tuple[int, int], float] = {}
-    for r in json.loads(rust_json.read_text())["sim"]:
-        if r.get("processes", 1) == 1:
-            rust[(r["num_envs"], r["threads"])] = r["env_steps_per_s"]
     shares = []
     for row in summary["sim"]:
         key = (row["num_envs"], row["threads"])
@@ -345,11 +356,12 @@ def _main(argv: list[str] | None = None) -> int:
         if args.json:
             write_json(args.json, summary)
         return 0
+    rust = rust_rates(args.compare) if args.compare else None  # before the minute of measuring
     cores = os.cpu_count() or 1
     threads = args.threads or sorted({1, cores})
     summary = run(args.seconds, threads, args.rounds, args.simd_ab)
-    if args.compare:
-        compare(summary, args.compare)
+    if rust is not None:
+        compare(summary, rust)
     if args.json:
         write_json(args.json, summary)
     return 0
