@@ -3,6 +3,7 @@
 #   make test    every check: Rust format, clippy, cargo test; Python lint, types, stub, pytest
 #   make test-fast  the Python tests without those marked slow, for the edit loop
 #   make bench   Rust and Python throughput, side by side
+#   make wheel   the env-only wheel (abi3: one file for CPython 3.10+), into dist/
 SHELL := bash
 .SHELLFLAGS := -euo pipefail -c
 PYTHON ?= python3
@@ -15,7 +16,7 @@ export PYO3_PYTHON := $(abspath $(BIN)/python)
 INSTALLED := $(VENV)/.qcsac-installed
 RUST_SOURCES := Cargo.toml Cargo.lock $(shell find crates -name '*.rs' -o -name Cargo.toml)
 
-.PHONY: install run test test-fast lint test-rust test-python bench clean
+.PHONY: install run test test-fast lint test-rust test-python bench wheel clean
 
 install: $(INSTALLED)
 
@@ -66,5 +67,10 @@ bench: install
 	$(BIN)/python -m qcsac.bench --json $(RUNS)/bench_python.json --compare $(RUNS)/bench_rust.json
 	$(BIN)/python -m qcsac.bench --learner --json $(RUNS)/bench_learner.json
 
+# The benchmark alone, for users who want `gym.make("qcsac/OversteerAvoidance-v3")` without a
+# Rust toolchain or torch: `pip install dist/qcsac-*.whl` needs numpy, gymnasium, pillow, tqdm.
+wheel: install
+	$(BIN)/maturin build --release --out dist
+
 clean:
-	rm -rf $(VENV) $(RUNS) target
+	rm -rf $(VENV) $(RUNS) target dist

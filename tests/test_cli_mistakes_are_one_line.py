@@ -313,3 +313,20 @@ def test_bench_compare_reads_its_file_before_measuring(
     status = simulator.main(["--compare", str(bad)])
     one_line_error(capsys, status, simulator.PROG, f"--compare {bad}", words)
     assert time.perf_counter() - start < 5.0  # the benchmark's minute never started
+
+
+def test_the_readme_lists_every_command_and_sets_up_first() -> None:
+    """Every module with a command line is in the README's table of commands, and set-up
+    comes within the first 30 lines."""
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    commands = sorted(
+        ".".join(p.relative_to(root / "python").with_suffix("").parts).removesuffix(".__main__")
+        for p in (root / "python" / "qcsac").rglob("*.py")
+        if "def _main(" in p.read_text()
+    )
+    # python -m qcsac.bench is bench/simulator.py's command.
+    commands = [c.replace("qcsac.bench.simulator", "qcsac.bench") for c in commands]
+    table = readme[readme.index("## Commands") : readme.index("## Layout")]
+    assert len(commands) == 18 and all(f"| `{c}` |" in table for c in commands), commands
+    assert readme.index("## Set-up") < len("\n".join(readme.splitlines()[:30]))

@@ -12,8 +12,9 @@ status 2, before anything is written. Ctrl-C or SIGTERM writes a checkpoint and 
 with 128 + the signal's number, as a shell reports it: 130 for Ctrl-C, 143 for SIGTERM.
 
 One torch thread per process by default (--threads): a run's matmuls are small. To use
-two cores, run two processes of one thread each: two threads in one process gain ~1.2x
-on a quiet machine and lose 7-8x when another job holds a core.
+two cores, run two processes of one thread each: a second thread in one process gains
+little on a quiet machine and loses most of its speed when another job holds a core
+(measured: docs/learners.md, "Threads and the precision guard").
 """
 
 from __future__ import annotations
