@@ -159,7 +159,7 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixtur
         (["--initial-alpha", "-1"], "initial_alpha must be a positive number"),
         (["--initial-alpha", "0"], "initial_alpha must be a positive number"),
         (["--checkpoint-every", "-1"], "checkpoint_every must be at least 0"),
-        (["--buffer-size", "100000000"], "GiB for the replay buffer"),
+        (["--buffer-size", "100000000"], "(the replay buffer alone) needs about"),
         (["--config", "not json"], "not JSON"),
     ],
 )

@@ -43,14 +43,14 @@ pub const SETTINGS: &[Range] = &[
     r("reward.terminal_reward", 0.0, 10_000.0),
     r("road.friction", 0.05, 1.5),
     r("road.lane_width", 2.0, 6.0),
-    r("road.lanes", 2.0, 9.0),
+    r("road.lanes", 2.0, 101.0),
     r("scenario.initial_speed", 0.1, 40.0),
     r("scenario.kick_duration", 0.01, 1.0),
     r("scenario.kick_impulse_max", 0.0, 5000.0),
     r("scenario.kick_impulse_min", 0.0, 5000.0),
-    r("scenario.kick_plate_x", 0.0, 100.0),
-    r("scenario.obstacle_distance_max", 0.0, 500.0),
-    r("scenario.obstacle_distance_min", 0.0, 500.0),
+    r("scenario.kick_plate_x", 0.0, 1e6),
+    r("scenario.obstacle_distance_max", 0.0, 1e6),
+    r("scenario.obstacle_distance_min", 0.0, 1e6),
     r("scenario.obstacle_length", 0.5, 20.0),
     r("scenario.obstacle_width", 0.5, 6.0),
     r("scenario.second_obstacle_probability", 0.0, 1.0),
@@ -58,11 +58,11 @@ pub const SETTINGS: &[Range] = &[
     r("sensor.num_rays", 1.0, 1000.0),
     r("sensor.ray_spacing", 1e-4, 0.1),
     r("termination.grip_side_slip", 0.0, 0.5),
-    r("termination.grip_steps", 1.0, 100_000.0),
+    r("termination.grip_steps", 1.0, 1e7),
     r("termination.spin_side_slip", 0.05, PI),
     r("termination.stall_speed", 0.01, 10.0),
-    r("termination.stall_time", 0.05, 60.0),
-    r("termination.timeout", 0.05, 600.0),
+    r("termination.stall_time", 0.05, 3600.0),
+    r("termination.timeout", 0.05, 3600.0),
     r("timing.control_dt", 1e-4, 0.2),
     r("timing.physics_dt", 1e-4, 0.005),
     r("vehicle.aero.air_density", 0.0, 5.0),
@@ -124,7 +124,7 @@ pub const SETTINGS: &[Range] = &[
 ];
 
 /// The pinned scenario values' ranges (`ScenarioPin`); lanes are checked against the road.
-pub const PINS: &[Range] = &[r("kick_impulse", -5000.0, 5000.0), r("obstacles[].distance", 0.0, 500.0)];
+pub const PINS: &[Range] = &[r("kick_impulse", -5000.0, 5000.0), r("obstacles[].distance", 0.0, 1e6)];
 
 /// The range of `field` in `table`.
 pub fn range(table: &[Range], field: &str) -> Option<Range> {

@@ -31,7 +31,7 @@ fn invalid_settings_name_their_field() {
     assert_eq!(field_of(json!({"road": 3})), "road");
     let message =
         SimConfig::from_overrides(Benchmark::DEFAULT, &json!({"road": {"lanes": 1}})).unwrap_err().to_string();
-    assert_eq!(message, "invalid setting `road.lanes`: must be within [2, 9], got 1");
+    assert_eq!(message, "invalid setting `road.lanes`: must be within [2, 101], got 1");
     // The version is a rule set, not a setting: no override reaches it.
     assert_eq!(field_of(json!({"benchmark": "v2"})), "benchmark");
     let message = Benchmark::parse("v9").unwrap_err().to_string();
