@@ -137,7 +137,7 @@ def resolve_precision(given: dict[str, Any], force: bool) -> dict[str, Any] | No
         return None
     check = hardware.bf16_check(device)
     if precision == "auto":
-        given["precision"] = "bf16" if check["bf16_speedup"] >= hardware.AUTO_MIN_SPEEDUP else "fp32"
+        given["precision"] = "bf16" if check["bf16_speedup"] >= hardware.BF16_MIN_SPEEDUP else "fp32"
         check["chose"] = given["precision"]
     elif not check["units"] and not force:
         units = "bf16 support" if device.startswith("cuda") else "bf16 matrix units (AMX or AVX512-BF16)"

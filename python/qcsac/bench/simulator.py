@@ -151,11 +151,6 @@ class Workload:
         return steps * self.num_envs / elapsed, elapsed, busy, run, wait
 
 
-def batch_rate(num_envs: int, threads: int, seconds: float) -> float:
-    """Env-steps per second of ``BatchSim(num_envs, threads=threads)``."""
-    return Workload(num_envs, threads).run(seconds)[0]
-
-
 def _in_process(case: Case, seconds: float) -> Sample:
     rate, elapsed, busy, run, wait = Workload(case.num_envs, case.threads).run(seconds)
     run = max(run, 1e-9)

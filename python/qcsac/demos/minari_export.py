@@ -29,7 +29,7 @@ import numpy as np
 from qcsac.demos.dataset import DemoDataset, DemoFormatError, Episode, from_episodes
 from qcsac.envs import env_id
 from qcsac.envs.spaces import action_space, observation_space
-from qcsac.extras import available, require
+from qcsac.extras import require
 from qcsac.sim import OUTCOME_LABELS, BatchSim
 
 
@@ -181,8 +181,3 @@ def from_minari(source: str | os.PathLike[str]) -> DemoDataset:
         returns[i] = float(extra["return"])
     rebuilt = from_episodes(episodes, settings, observation_size=minari_set.observation_space.shape[0])
     return dataclasses.replace(rebuilt, episode_returns=returns)
-
-
-def minari_available() -> bool:
-    """Whether the optional Minari export can run here."""
-    return available("minari") and available("h5py")

@@ -19,7 +19,7 @@ import torch
 
 MATMUL = (512, 256, 256)
 """The measured product's shape: a batch of 512 rows through a 256-wide layer, as the learner's."""
-AUTO_MIN_SPEEDUP = 1.2
+BF16_MIN_SPEEDUP = 1.2
 """``--precision auto`` takes bf16 only when its matmul is at least this much faster than fp32."""
 
 

@@ -41,9 +41,6 @@ class Batch:
         return (self.obs, self.action, self.reward, self.next_obs, self.done)
 
 
-COLUMNS = ("obs", "action", "reward", "next_obs", "done")
-
-
 def compact_rows(rows: Batch, stride: int) -> dict[str, Any]:
     """Rows in age order as a checkpoint stores them: s' kept only where it differs from
     the s ``stride`` rows later (the same env's next step)."""

@@ -23,7 +23,7 @@ import torch
 from qcsac.learn.learner import Learner
 from qcsac.learn.settings import TrainSettings
 from qcsac.learn.transitions import Batch
-from qcsac.sim import DEFAULT_BENCHMARK
+from qcsac.sim import ACTION_SIZE, DEFAULT_BENCHMARK, OBSERVATION_SIZE
 
 AUTO_MIN_SPEEDUP = 1.1
 """``--update-path auto`` takes ``fused`` when its updates/s are at least this many times eager's."""
@@ -31,7 +31,6 @@ AUTO_DEFAULT_MIN_EPISODES = 200
 """A run given no update path is measured only from this many episodes: the check takes 1–5 s,
 and a v3 run of 200 episodes (≥ 6,000 updates, ≥ 3 min at width 256) saves more than that at
 the 1.1× the check asks for; a shorter run, the suite's included, keeps eager unmeasured."""
-OBS, ACT = 98, 2
 
 
 def unmeasured_default(settings: TrainSettings) -> str | None:
@@ -51,10 +50,10 @@ def unmeasured_default(settings: TrainSettings) -> str | None:
 
 def _batch(n: int, g: torch.Generator, device: str) -> Batch:
     return Batch(
-        (torch.rand(n, OBS, generator=g) * 20).to(device),
-        (torch.rand(n, ACT, generator=g) * 2 - 1).to(device),
+        (torch.rand(n, OBSERVATION_SIZE, generator=g) * 20).to(device),
+        (torch.rand(n, ACTION_SIZE, generator=g) * 2 - 1).to(device),
         torch.randn(n, generator=g).to(device),
-        (torch.rand(n, OBS, generator=g) * 20).to(device),
+        (torch.rand(n, OBSERVATION_SIZE, generator=g) * 20).to(device),
         (torch.rand(n, generator=g) < 0.01).float().to(device),
     )
 
@@ -68,7 +67,7 @@ def measure(settings: TrainSettings, seconds: float = 0.6, rounds: int = 3) -> d
     g = torch.Generator().manual_seed(0)
     rl, demo = _batch(settings.batch_size, g, settings.device), _batch(settings.demo_batch_size, g, settings.device)
     learners = {
-        path: Learner(dataclasses.replace(settings, update_path=path, precision="fp32"), OBS, ACT)
+        path: Learner(dataclasses.replace(settings, update_path=path, precision="fp32"), OBSERVATION_SIZE, ACTION_SIZE)
         for path in ("eager", "fused")
     }
     rates: dict[str, list[float]] = {path: [] for path in learners}

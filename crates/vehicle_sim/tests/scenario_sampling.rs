@@ -1,4 +1,4 @@
-//! Contract: benchmark v1's scenario. The kick plate is at the start (the rear axle
+//! Contract: the benchmark's scenario (v1's, unchanged since). The kick plate is at the start (the rear axle
 //! crosses it 0.15 s in, before any lane change), one obstacle always
 //! stands in the ego's lane (pinned or not), a second with probability one half in
 //! another lane, every distance within the calibrated range; pins override draws.
