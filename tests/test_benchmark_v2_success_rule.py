@@ -17,7 +17,7 @@ import pytest
 from numpy.typing import NDArray
 
 from qcsac.oracle.audit import footprint_rear_x, pass_steps
-from qcsac.oracle.labels import Label, _obstacle_end, find_labels
+from qcsac.oracle.labels import Label, find_labels, obstacle_end
 from qcsac.sim import BENCHMARKS, BatchSim, Outcome, default_config
 
 CONFIG = default_config()
@@ -103,7 +103,7 @@ def test_the_same_scenarios_brought_to_rest_before_the_last_obstacle_stall(avoid
     # Braking at −0.5 from the 6th step, the oracle's steering kept: some cars stop before
     # their last obstacle (the rest collide, spin or leave the road: v1's geometry puts
     # the obstacles nearer than a stop), and each of those has stalled, never timed out.
-    end = _obstacle_end([label.scenario for label in avoidable], CONFIG)
+    end = obstacle_end([label.scenario for label in avoidable], CONFIG)
     brake = np.tile(np.array([-0.5, 0.0], dtype=np.float32), (len(avoidable), 1))
     r = _play(avoidable, lambda t, _: np.full(len(avoidable), t >= 5), brake, keep_steering=True)
     assert (r["outcome"] != Outcome.TIMEOUT).all()
@@ -128,7 +128,7 @@ def test_no_episode_runs_on_past_every_obstacle_with_100_grip_steps(
     bias = rng.uniform(-0.5, 0.3, size=(n, 1))
     sim = BatchSim(n, seed=0, threads=1, benchmark=benchmark)
     sim.reset(scenarios=[label.scenario for label in solved])
-    end = _obstacle_end([label.scenario for label in solved], CONFIG)
+    end = obstacle_end([label.scenario for label in solved], CONFIG)
     streak = np.zeros(n, dtype=np.int64)
     kicked = np.zeros(n, dtype=bool)
     outcome = np.zeros(n, dtype=np.int8)

@@ -29,6 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from qcsac.run_folder import score_file_name
+from qcsac.scoring import TEST_EPISODES
+from qcsac.sim import Outcome
+
 VARIANTS: dict[str, dict[str, str]] = {
     "native": {},
     "aten-default": {"ATEN_CPU_CAPABILITY": "default"},
@@ -37,7 +41,7 @@ VARIANTS: dict[str, dict[str, str]] = {
 }
 VISIBLE = 1e-3
 """An action difference a driver could see: a thousandth of the full range."""
-SCORE_FILE = "test-eval-s0-n500.json"
+SCORE_FILE = score_file_name(0, TEST_EPISODES)
 
 
 def play(run: Path, out: Path, episodes: int) -> None:
@@ -135,14 +139,16 @@ def against_committed(played: dict[str, Any], score: dict[str, Any]) -> dict[str
     return {
         "different_outcomes": int((outcome != np.array(score["episode_outcomes"])).sum()),
         "different_returns": len(differ),
-        "different_returns_in_successes": int(sum(score["episode_outcomes"][k] == "success" for k in differ)),
+        "different_returns_in_successes": int(
+            sum(score["episode_outcomes"][k] == Outcome.SUCCESS.label for k in differ)
+        ),
     }
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(prog="tools/cross_cpu.py", description=__doc__.split("\n\n")[0])
-    parser.add_argument("runs", nargs="*", type=Path, help="committed run folders with a 500-episode score")
-    parser.add_argument("--episodes", type=int, default=500)
+    parser.add_argument("runs", nargs="*", type=Path, help="committed run folders with a score on the test set")
+    parser.add_argument("--episodes", type=int, default=TEST_EPISODES)
     parser.add_argument("--out", type=Path, required=True, help="the report (JSON)")
     parser.add_argument("--child", nargs=2, metavar=("RUN", "NPZ"), help=argparse.SUPPRESS)
     args = parser.parse_args()

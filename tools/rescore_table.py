@@ -20,8 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from qcsac.run_folder import score_file_name
+from qcsac.scoring import TEST_EPISODES
+from qcsac.sim import Outcome
 
-SCORE, RESCORE = score_file_name(0, 500), score_file_name(0, 500, "v3")
+SCORE, RESCORE = score_file_name(0, TEST_EPISODES), score_file_name(0, TEST_EPISODES, "v3")
 
 
 def pairs(roots: list[Path]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
@@ -53,7 +55,7 @@ def main() -> int:
         )
         moved.update(changes)
         for k, (a, b) in enumerate(zip(own["episode_outcomes"], again["episode_outcomes"])):
-            if a != b and b != "no_grip":
+            if a != b and b != Outcome.NO_GRIP.label:
                 other.append({"run": run, "test_episode": k, "own": a, "rescore": b})
         among = again.get("oracle", {}).get("success_among_avoidable")
         among_text = "–" if among is None else f"{100 * among:.1f}%"
@@ -63,7 +65,7 @@ def main() -> int:
             "rescore": again["benchmark"],
             "own_success": own["success_rate"],
             "rescore_success": again["success_rate"],
-            "no_grip": again["outcomes"].get("no_grip", 0),
+            Outcome.NO_GRIP.label: again["outcomes"].get(Outcome.NO_GRIP.label, 0),
             "rescore_among_avoidable": among,
             "moved": dict(changes),
         }

@@ -37,7 +37,7 @@ from typing import Any, NamedTuple, Protocol
 import torch
 
 from qcsac._cache import cache_dir
-from qcsac.learn.networks import LOG_STD_MAX, LOG_STD_MIN, Actor, TwinCritic, _gaussian_log_prob, _tanh_log_det
+from qcsac.learn.networks import LOG_STD_MAX, LOG_STD_MIN, Actor, TwinCritic, gaussian_log_prob, tanh_log_det
 from qcsac.learn.qco import q_compared_weight
 from qcsac.learn.qnfd import critic_batch
 from qcsac.learn.settings import TrainSettings
@@ -166,7 +166,7 @@ def _sample(p: _ActorPass, rows: slice, noise: torch.Tensor) -> tuple[torch.Tens
     std = log_std.exp()
     pre = mean + std * noise
     action = torch.tanh(pre)
-    return std, action, _gaussian_log_prob(noise, log_std) - _tanh_log_det(pre)
+    return std, action, gaussian_log_prob(noise, log_std) - tanh_log_det(pre)
 
 
 _PLAIN_ADAM = {"amsgrad": False, "weight_decay": 0.0, "maximize": False, "fused": True, "decoupled_weight_decay": False}
@@ -291,7 +291,7 @@ def _actor_phase(
         pre_d = torch.atanh(demo_action.clamp(-clip, clip))
         std_d = log_std_d.exp()
         noise_d = (pre_d - mean_d) / std_d
-        demo_log_prob = _gaussian_log_prob(noise_d, log_std_d) - _tanh_log_det(pre_d)
+        demo_log_prob = gaussian_log_prob(noise_d, log_std_d) - tanh_log_det(pre_d)
         actor_loss = actor_loss - bc_lambda * demo_log_prob.mean()
         g = -bc_lambda / len(demo_action)
         g_mean = torch.cat([g_mean, noise_d / std_d * g])

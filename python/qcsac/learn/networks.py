@@ -86,7 +86,7 @@ class Actor(MasterWeights):
         noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
         pre = mean + std * noise
         action = torch.tanh(pre)
-        log_prob = _gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, action)
+        log_prob = gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, action)
         return action, log_prob
 
     def log_prob(self, obs: torch.Tensor, action: torch.Tensor, clip: float = 1.0 - _EPS) -> torch.Tensor:
@@ -96,24 +96,24 @@ class Actor(MasterWeights):
         pre = torch.atanh(clipped)
         noise = (pre - mean) / log_std.exp()
         # SB3's correction reads the action as given (only atanh's input is clipped there).
-        return _gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, action)
+        return gaussian_log_prob(noise, log_std) - self._squash_log_det(pre, action)
 
     def _squash_log_det(self, pre: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Σ log(1 − tanh²u) of the squash a = tanh u, as :data:`~qcsac.learn.settings.SQUASH_CORRECTIONS` says."""
         if self.squash_correction == "epsilon":  # SB3's: from a, so it is flat where a rounds to ±1
             return torch.log(1.0 - action.pow(2) + SB3_SQUASH_EPSILON).sum(-1)
-        return _tanh_log_det(pre)
+        return tanh_log_det(pre)
 
     def mean_action(self, obs: torch.Tensor) -> torch.Tensor:
         """The deterministic action tanh(μ) used for evaluation and by BC."""
         return torch.tanh(self.distribution(obs)[0])
 
 
-def _gaussian_log_prob(noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
+def gaussian_log_prob(noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
     return (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2.0 * math.pi)).sum(-1)
 
 
-def _tanh_log_det(pre: torch.Tensor) -> torch.Tensor:
+def tanh_log_det(pre: torch.Tensor) -> torch.Tensor:
     # log(1 − tanh(u)²) = 2·(log 2 − u − softplus(−2u)), stable for large |u|.
     return (2.0 * (math.log(2.0) - pre - nn.functional.softplus(-2.0 * pre))).sum(-1)
 

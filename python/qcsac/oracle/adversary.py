@@ -365,7 +365,7 @@ SELECTIONS = ("first", "farthest")
 
 def _scenarios(args: Any) -> list[Label]:
     """The avoidable scenarios the command line asks for."""
-    from qcsac.oracle.labels import _obstacle_end, label_scenarios, labels_for, stderr_progress
+    from qcsac.oracle.labels import label_scenarios, labels_for, obstacle_end, stderr_progress
     from qcsac.scoring import evaluation_scenarios
 
     if args.obstacle_at is not None:
@@ -388,7 +388,7 @@ def _scenarios(args: Any) -> list[Label]:
         labels = found[0].labels
     avoidable = [label for label in labels if label.avoidable]
     if args.select == "farthest":
-        far = _obstacle_end([label.scenario for label in avoidable], full_config(args.config))
+        far = obstacle_end([label.scenario for label in avoidable], full_config(args.config))
         avoidable = [avoidable[i] for i in np.argsort(-far, kind="stable")]
     if len(avoidable) < args.scenarios:
         raise ValueError(f"only {len(avoidable)} avoidable scenarios are labelled, --scenarios {args.scenarios}")

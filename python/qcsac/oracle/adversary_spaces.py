@@ -302,10 +302,10 @@ class RichSpace:
         self, labels: list[Label], takeover_steps: NDArray[np.int64], theta: NDArray[np.float64], n: int
     ) -> Controller:
         """The controller of every candidate (``n`` per scenario, ``theta`` flat over them)."""
-        from qcsac.oracle.labels import _obstacle_end
+        from qcsac.oracle.labels import obstacle_end
 
         plans = [label.actions for label in labels if label.actions is not None]
-        far = _obstacle_end([label.scenario for label in labels], self.config)
+        far = obstacle_end([label.scenario for label in labels], self.config)
         return RichDriver(
             [p for p in plans for _ in range(n)],
             np.repeat(takeover_steps, n),

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.oracle.labels import Label, _obstacle_end
+from qcsac.oracle.labels import Label, obstacle_end
 from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import Steering, counter_steer
 from qcsac.sim import BatchSim, Obs, Outcome, full_config, rules
@@ -153,7 +153,7 @@ def pass_steps(
     n = len(labels)
     sim = BatchSim(n, seed=0, config=config, threads=threads, benchmark=benchmark)
     sim.reset(scenarios=[label.scenario for label in labels])
-    end = _obstacle_end([label.scenario for label in labels], config)
+    end = obstacle_end([label.scenario for label in labels], config)
     steps = np.full(n, -1, dtype=np.int64)
     length = max(len(label.actions) for label in labels if label.actions is not None)
     for t in range(length):
@@ -193,7 +193,7 @@ def audit(
         window_returns = np.where(
             late, np.cumsum(rewards, axis=1)[np.arange(len(labels)), np.minimum(cut, steps) - 1] - terminal, returns
         )
-        window_outcomes = ["no_grip" if x else o.label for x, o in zip(late, outcomes)]
+        window_outcomes = [Outcome.NO_GRIP.label if x else o.label for x, o in zip(late, outcomes)]
         window[b.name] = _row(window_outcomes, window_returns, np.where(late, cut, steps), benchmark)
     return {
         "benchmark": benchmark,
@@ -257,7 +257,7 @@ def table(result: dict[str, Any]) -> str:
     for name, row in result["behaviours"].items():
         w = result["grip_window"]["behaviours"][name]
         cells = [name, f"{row['mean_return']:+.1f}", *(str(row["outcomes"][k]) for k in names)]
-        cells += [f"{w['mean_return']:+.1f}", str(w["outcomes"].get("no_grip", 0))]
+        cells += [f"{w['mean_return']:+.1f}", str(w["outcomes"].get(Outcome.NO_GRIP.label, 0))]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

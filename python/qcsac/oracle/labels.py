@@ -302,7 +302,9 @@ def labels_for(
     return check_labels(load_labels(path), path, episodes, seed, config, benchmark=benchmark), path
 
 
-def _obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
+def obstacle_end(scenarios: Sequence[dict[str, Any]], config: dict[str, Any]) -> NDArray[np.float64]:
+    """Each scenario's last obstacle's far face along the road [m]: past it, the car's rear has
+    passed every obstacle (``config``: full)."""
     s = config["scenario"]
     far = [max((o["distance"] for o in sc["obstacles"]), default=-np.inf) for sc in scenarios]
     ends: NDArray[np.float64] = float(s["kick_plate_x"]) + np.asarray(far, dtype=np.float64)
@@ -336,7 +338,7 @@ def _run_bank(
             r = roll_out(
                 pins, manoeuvres.controller(flat, ego, config), BANK_HORIZON, config, threads, benchmark=benchmark
             )
-            score = progress_score(r, _obstacle_end(pins, config))
+            score = progress_score(r, obstacle_end(pins, config))
             offset = 0
             for i, plan in zip(chunk, plans):
                 rows = np.arange(offset, offset + len(plan))
@@ -383,7 +385,7 @@ def label_scenarios(
         results = cem.search(
             [scenarios[i] for i in hard],
             means,
-            _obstacle_end([scenarios[i] for i in hard], config),
+            obstacle_end([scenarios[i] for i in hard], config),
             config,
             settings,
             threads,

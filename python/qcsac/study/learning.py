@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from qcsac.run_folder import EVALS, METRICS_FILE, read_jsonl, read_metrics
+from qcsac.sim import Outcome
 from qcsac.study.stats import welch_interval
 
 
@@ -33,7 +34,7 @@ class Learning:
 def first_success(folder: Path) -> int | None:
     """The episode of the run's first training success, from metrics.csv."""
     for row in read_metrics(folder / METRICS_FILE, quiet=True):
-        if row.get("outcome") == "success":
+        if row.get("outcome") == Outcome.SUCCESS.label:
             return int(row["episode"])
     return None
 
