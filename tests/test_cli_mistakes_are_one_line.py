@@ -330,3 +330,19 @@ def test_the_readme_lists_every_command_and_sets_up_first() -> None:
     table = readme[readme.index("## Commands") : readme.index("## Layout")]
     assert len(commands) == 18 and all(f"| `{c}` |" in table for c in commands), commands
     assert readme.index("## Set-up") < len("\n".join(readme.splitlines()[:30]))
+
+
+THREADS_COMMANDS = ["qcsac.train", "qcsac.evaluate", "qcsac.demos.__main__", "qcsac.oracle.__main__",
+                    "qcsac.oracle.audit", "qcsac.oracle.adversary", "qcsac.oracle.demos", "qcsac.study.__main__",
+                    "qcsac.sweep.__main__", "qcsac.bench.simulator", "qcsac.bench.sb3_sac"]  # fmt: skip
+
+
+@pytest.mark.parametrize("module", THREADS_COMMANDS)
+def test_threads_says_which_and_refuses_less_than_one(module: str, capsys: pytest.CaptureFixture[str]) -> None:
+    command = importlib.import_module(module)
+    assert command.main(["--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "simulator threads" in text or "torch threads" in text, text
+    status = command.main(["--threads", "0"])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and "--threads" in err and "must be at least 1, got 0" in err, err

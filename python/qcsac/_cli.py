@@ -88,6 +88,39 @@ def add_eval_seed(parser: argparse.ArgumentParser, what: str = "which test set")
     )
 
 
+def at_least_one(text: str) -> int:
+    """An argparse type: a whole number ≥ 1 (a count of threads, workers, episodes)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+THREADS_HELP = {
+    "simulator": "simulator threads: rayon's, stepping the batch (default: {default}; results do not depend on it)",
+    "torch": "torch threads of the learner (default: {default}; one per process: docs/learners.md, threads)",
+}
+
+
+def add_threads(
+    parser: argparse.ArgumentParser, which: str, default: int | None = None, *, many: bool = False, help: str = ""
+) -> None:
+    """``--threads``, saying which threads it sets (``which``: ``"simulator"`` or ``"torch"``),
+    each a whole number ≥ 1; ``many``: a list of counts to measure (bench)."""
+    shown = "all cores" if default is None else str(default)
+    parser.add_argument(
+        "--threads",
+        type=at_least_one,
+        nargs="+" if many else None,
+        default=default,
+        metavar="K",
+        help=help or THREADS_HELP[which].format(default=shown),
+    )
+
+
 def add_policy(parser: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
     """The policy a command plays, as the first argument or as ``--policy`` (either spelling in
     every command that takes one); :func:`chosen_policy` reads it."""

@@ -15,7 +15,17 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, add_eval_seed, add_policy, chosen_policy, json_object, run
+from qcsac._cli import (
+    Parser,
+    UsageError,
+    add_benchmark,
+    add_eval_seed,
+    add_policy,
+    add_threads,
+    chosen_policy,
+    json_object,
+    run,
+)
 from qcsac._io import write_json
 from qcsac.oracle.labels import labels_for
 from qcsac.policy import load_policy, scoring_benchmark, trained_benchmark
@@ -91,9 +101,7 @@ def _main(argv: list[str] | None = None) -> int:
         help="oracle label file covering these scenarios (default: the cached or packaged labels, if any)",
     )
     parser.add_argument("--no-oracle", action="store_true", help="do not look for oracle labels")
-    parser.add_argument(
-        "--threads", type=int, default=None, help="simulator threads (default: all cores; results do not depend on it)"
-    )
+    add_threads(parser, "simulator")
     parser.add_argument("--video", type=Path, default=None, help="record some evaluated episodes in this folder")
     parser.add_argument("--video-episodes", type=int, default=6, help="how many, failures and successes (default: 6)")
     parser.add_argument(
@@ -108,8 +116,6 @@ def _main(argv: list[str] | None = None) -> int:
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
     check_num_envs(args.episodes, "--episodes")  # one env per test episode
-    if args.threads is not None and args.threads < 1:
-        parser.error(f"--threads must be at least 1, got {args.threads}")
     if args.video_episodes < 1:
         parser.error(f"--video-episodes must be at least 1, got {args.video_episodes}")
     if args.video is not None and args.video.exists() and any(args.video.iterdir()):

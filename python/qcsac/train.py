@@ -27,7 +27,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, plain, run
+from qcsac._cli import Parser, UsageError, add_threads, plain, run
 from qcsac._memory import check_fits
 from qcsac.learn import flags
 from qcsac.learn.settings import RESUMABLE, TrainSettings, field_docs
@@ -83,9 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--json", type=Path, metavar="PATH", help="also write the run's summary here as JSON (default: none)"
     )
-    parser.add_argument(
-        "--threads", type=int, default=1, help="torch threads (default: 1; see the description for why)"
-    )
+    add_threads(parser, "torch", default=1)
     parser.add_argument(
         "--force-precision", action="store_true", help="train in bf16 even where this CPU has no bf16 matrix units"
     )
@@ -203,8 +201,6 @@ def _main(argv: list[str] | None = None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.threads < 1:
-        parser.error(f"--threads must be at least 1, got {args.threads}")
     import torch
 
     torch.set_num_threads(args.threads)

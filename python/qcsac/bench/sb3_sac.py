@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, run
+from qcsac._cli import Parser, UsageError, add_benchmark, add_threads, run
 from qcsac._io import write_json
 from qcsac.extras import require
 from qcsac.learn.settings import TrainSettings
@@ -103,12 +103,12 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=1000, help="training episodes (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     parser.add_argument("--hidden", type=int, default=128, help="width of both hidden layers (default 128)")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    add_threads(parser, "torch", default=1)
     parser.add_argument("--out", type=Path, required=True, help="a new folder for model.zip and metrics.csv")
     add_benchmark(parser)
     args = parser.parse_args(argv)
-    if args.episodes < 1 or args.hidden < 1 or args.threads < 1:
-        parser.error("--episodes, --hidden and --threads must be at least 1")
+    if args.episodes < 1 or args.hidden < 1:
+        parser.error("--episodes and --hidden must be at least 1")
     if args.out.exists():
         raise UsageError(f"--out {args.out} exists; results are never written over")
     summary = train(args.episodes, args.seed, args.hidden, args.out, args.threads, args.benchmark)

@@ -41,7 +41,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from qcsac._cli import Parser
+from qcsac._cli import Parser, add_threads
 from qcsac._cli import run as run_cli
 from qcsac._io import write_json
 from qcsac.envs import ENV_ID
@@ -323,7 +323,9 @@ def _main(argv: list[str] | None = None) -> int:
     parser = Parser(prog=PROG, description=__doc__)
     parser.add_argument("--seconds", type=float, default=2.0, help="measuring time per case and round [s]")
     parser.add_argument("--rounds", type=int, default=3, help="rounds over all cases (medians over these)")
-    parser.add_argument("--threads", type=int, nargs="+", help="thread counts (default: 1 and all cores)")
+    add_threads(
+        parser, "simulator", many=True, help="the simulator threads to measure, a list (default: 1 and all cores)"
+    )
     parser.add_argument("--simd-ab", action="store_true", help="add the tire model's scalar vs vector A/B")
     parser.add_argument("--json", type=Path, help="write the summary here")
     parser.add_argument("--compare", type=Path, help="JSON of `cargo bench ... -- --json PATH` to compare with")
@@ -335,8 +337,8 @@ def _main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--child", nargs=3, metavar=("ENVS", "THREADS", "SECONDS"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.seconds <= 0 or args.rounds < 1 or any(t < 1 for t in args.threads or []):
-        parser.error("--seconds must be positive, --rounds and --threads at least 1")
+    if args.seconds <= 0 or args.rounds < 1:
+        parser.error("--seconds must be positive, --rounds at least 1")
     if args.child:
         _child(int(args.child[0]), int(args.child[1]), float(args.child[2]))
         return 0

@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_benchmark, json_object, run
+from qcsac._cli import Parser, UsageError, add_benchmark, add_threads, json_object, run
 from qcsac._io import write_json
 from qcsac.demos.generate import generate
 from qcsac.demos.minari_export import check_dataset_id, default_dataset_id, minari_root, to_minari
@@ -56,7 +56,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--config", type=json_object, help='simulator overrides as JSON, e.g. \'{"road": {"lanes": 4}}\''
     )
     parser.add_argument("--num-envs", type=int, default=256, help="episodes stepped together (default 256)")
-    parser.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
+    add_threads(parser, "simulator")
     add_benchmark(parser)
     args = parser.parse_args(argv)
     if args.episodes < 1:

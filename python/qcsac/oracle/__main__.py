@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, add_benchmark, add_eval_seed, json_object, run
+from qcsac._cli import Parser, add_benchmark, add_eval_seed, add_threads, json_object, run
 from qcsac._io import write_json
 from qcsac.oracle.cem import CemSettings
 from qcsac.oracle.labels import label_test_scenarios, stderr_progress
@@ -29,7 +29,7 @@ def _main(argv: list[str] | None = None) -> int:
     add_eval_seed(parser, "the test set to label, as qcsac.evaluate's")
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     add_benchmark(parser)
-    parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    add_threads(parser, "simulator")
     parser.add_argument(
         "--cem-candidates",
         type=int,

@@ -279,7 +279,7 @@ def _main(argv: list[str] | None = None) -> int:
     import json
     from pathlib import Path
 
-    from qcsac._cli import Parser, add_benchmark, add_eval_seed, json_object
+    from qcsac._cli import Parser, add_benchmark, add_eval_seed, add_threads, json_object
     from qcsac._io import write_json
     from qcsac.scoring import TEST_EPISODES
 
@@ -317,7 +317,7 @@ def _main(argv: list[str] | None = None) -> int:
         "--candidates", type=int, default=AdversarySettings.candidates, help="per scenario and iteration"
     )
     parser.add_argument("--iterations", type=int, default=AdversarySettings.iterations, help="CEM iterations")
-    parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    add_threads(parser, "simulator")
     parser.add_argument(
         "--combine",
         nargs="+",

@@ -287,7 +287,7 @@ def sheet(
 def _main(argv: list[str] | None = None) -> int:
     from pathlib import Path
 
-    from qcsac._cli import Parser, add_benchmark, add_eval_seed, json_object
+    from qcsac._cli import Parser, add_benchmark, add_eval_seed, add_threads, json_object
     from qcsac._io import write_json
     from qcsac.oracle.labels import labels_for
     from qcsac.scoring import TEST_EPISODES
@@ -304,7 +304,7 @@ def _main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--config", type=json_object, default=None, help="simulator overrides as JSON")
     add_benchmark(parser)
-    parser.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    add_threads(parser, "simulator")
     parser.add_argument("--sheet", type=Path, default=None, help="contact sheet of the best-paid non-succeeding driver")
     parser.add_argument("--json", type=Path, default=None, help="write the audit here")
     args = parser.parse_args(argv)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac._cli import Parser, add_benchmark, run
+from qcsac._cli import Parser, add_benchmark, add_threads, run
 from qcsac._io import write_json
 from qcsac.demos import DemoDataset, save
 from qcsac.demos.dataset import from_episodes
@@ -114,7 +114,7 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the scenario stream, as qcsac.demos' (default 0)")
     parser.add_argument("--out", type=Path, required=True, help="demonstration file to write (.npz)")
     parser.add_argument("--force", action="store_true", help="replace an existing --out file (default: refuse)")
-    parser.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
+    add_threads(parser, "simulator")
     parser.add_argument("--json", type=Path, help="write the summary JSON here")
     add_benchmark(parser)
     args = parser.parse_args(argv)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from qcsac._cli import Parser, UsageError, add_eval_seed, run
+from qcsac._cli import Parser, UsageError, add_eval_seed, add_threads, run
 from qcsac._io import write_json
 from qcsac.run_folder import score_file_name
 from qcsac.scoring import TEST_EPISODES
@@ -208,9 +208,7 @@ def _main(argv: list[str] | None = None) -> int:
         default=TEST_EPISODES,
         help=f"test scenarios of the scores to read, without --evaluate (default: {TEST_EPISODES})",
     )
-    parser.add_argument(
-        "--threads", type=int, default=None, help="simulator threads of --evaluate (default: all cores)"
-    )
+    add_threads(parser, "simulator")
     parser.add_argument("--plot", type=Path, default=None, help="write the curves figure here (.png, .pdf, .svg)")
     parser.add_argument("--title", default=None, help="the figure's title")
     parser.add_argument("--json", type=Path, default=None, help="write the groups' numbers here")
@@ -245,8 +243,6 @@ def _main(argv: list[str] | None = None) -> int:
     episodes = args.evaluate if args.evaluate is not None else args.episodes
     if episodes < 1:
         parser.error(f"the test scenarios must be at least 1, got {episodes}")
-    if args.threads is not None and args.threads < 1:
-        parser.error(f"--threads must be at least 1, got {args.threads}")
     where = parse_where(args.where)
     runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
     one_benchmark(runs, args.rescore)

@@ -19,7 +19,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
 
-from qcsac._cli import INTERRUPTED, Parser, UsageError, run
+from qcsac._cli import INTERRUPTED, Parser, UsageError, add_threads, run
 from qcsac._io import write_json
 from qcsac.learn.settings import ABLATIONS, METHODS
 from qcsac.sweep import grid, report, rundir
@@ -72,11 +72,10 @@ def build_parser() -> Parser:
         metavar="N",
         help="local: runs at once; ray without --address: the local Ray's CPUs (default: this machine's cores)",
     )
-    parser.add_argument(
-        "--threads",
-        type=int,
+    add_threads(
+        parser,
+        "torch",
         default=1,
-        metavar="K",
         help="torch threads of each run: train's --threads, OMP_NUM_THREADS and MKL_NUM_THREADS (default: 1)",
     )
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs run (default: local)")
@@ -98,8 +97,8 @@ def build_parser() -> Parser:
 def specs_from_args(parser: Parser, argv: list[str] | None) -> tuple[list[RunSpec], argparse.Namespace]:
     """The runs the command line asks for, and the parsed options."""
     args = parser.parse_args(argv)
-    if args.workers < 1 or args.threads < 1:
-        raise UsageError("--workers and --threads must be at least 1")
+    if args.workers < 1:
+        raise UsageError("--workers must be at least 1")
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address applies to --backend ray")
     extra = grid.parse_assignments(args.set)
