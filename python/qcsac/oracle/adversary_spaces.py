@@ -25,15 +25,9 @@ from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label
 from qcsac.oracle.replay import Controller
-from qcsac.oracle.steering import Steering, counter_steer
+from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
 from qcsac.sim import Obs
 
-BRAKE = -0.3
-"""Hardest pedal of the speed law: about threshold braking on this road (harder locks the wheels)."""
-LANE_GAIN = 0.04
-"""Road-wheel angle per metre of lane error of the lane-holding law [rad/m] (the scripted audit's)."""
-SPEED_GAIN = 0.3
-"""Pedal per m/s of speed error of the speed law."""
 STOP_DECELERATION = 2.5
 """Deceleration the rich space's speed law plans a stop at the stop line with [m/s²]: half
 of what this road gives, so it stops where it means to."""
@@ -116,7 +110,7 @@ class SearchDriver:
             lane = np.clip(th[:, 0], -self.lane, self.lane)
             wheel = counter_steer(o, lane, LANE_GAIN) + th[np.arange(rows.size), 1 + 2 * k]
             speed = np.maximum(th[np.arange(rows.size), 2 + 2 * k], 0.0)
-            actions[rows, 0] = np.clip(SPEED_GAIN * (speed - o[:, Obs.V_LONG]), BRAKE, 0.4)
+            actions[rows, 0] = np.clip(SPEED_GAIN * (speed - o[:, Obs.V_LONG]), BRAKE, THROTTLE)
             actions[rows, 1] = self.steering.rate_toward(wheel, o)
         return actions
 
@@ -236,7 +230,7 @@ class RichDriver:
             wheel = counter_steer(o, lane, LANE_GAIN) + th[at, k]
             room = np.maximum(self.stop_line[rows] - footprint_rear_x(state, self.config)[rows], 0.0)
             target = np.minimum(np.maximum(th[at, k + 1], 0.0), np.sqrt(2.0 * STOP_DECELERATION * room))
-            pedal = np.clip(SPEED_GAIN * (target - o[:, Obs.V_LONG]), BRAKE, 0.4)
+            pedal = np.clip(SPEED_GAIN * (target - o[:, Obs.V_LONG]), BRAKE, THROTTLE)
             pulse = (self.slow[rows] >= self.dodge_at) | (
                 self.pulsing[rows] & (speed[rows] < DODGE_SPEED * self.stall_speed)
             )

@@ -35,19 +35,15 @@ from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label, obstacle_end
 from qcsac.oracle.replay import roll_out
-from qcsac.oracle.steering import Steering, counter_steer
+from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
 from qcsac.sim import BatchSim, Obs, Outcome, full_config, rules
 
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
-BRAKE = -0.3
-"""The pedal of a stop: about threshold braking on this road (harder locks the wheels)."""
 GRIP_WINDOW = 150
 """Steps after passing the last obstacle within which the proposed rule wants the grip streak
 complete (7.5 s: enough for a full 100-step streak begun at the pass, too short for a
 post-pass reward of about +0.6 a step to outweigh the −50)."""
-LANE_GAIN = 0.04
-"""Road-wheel angle per metre of lane error of the lane-holding law [rad/m]."""
 
 
 @dataclass(frozen=True)
@@ -126,7 +122,7 @@ class AfterPassDriver:
             target = self.pass_speed[rows] if b.speed is None else np.full(rows.size, b.speed)
             error = target - o[:, Obs.V_LONG]
             # Brake no harder than the wheels can take without locking (no ABS): -0.3.
-            pedal = np.where(target == 0.0, BRAKE, np.clip(0.3 * error, BRAKE, 0.4))
+            pedal = np.where(target == 0.0, BRAKE, np.clip(SPEED_GAIN * error, BRAKE, THROTTLE))
             actions[rows, 0] = pedal
             actions[rows, 1] = self.steering.rate_toward(wheel, o)
         self.t += 1

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.oracle.replay import Controller, Rollouts, progress_score, roll_out
-from qcsac.oracle.steering import Steering, counter_steer
+from qcsac.oracle.steering import LANE_GAIN, Steering, counter_steer
 from qcsac.sim import Obs
 
 
@@ -88,7 +88,7 @@ def segment_controller(theta: NDArray[np.float64], settings: CemSettings, config
             road_wheel, pedal = angles[:, segment], pedals[:, segment]
         else:
             lane = np.round(obs[:, Obs.CROSS_TRACK] / lane_width) * lane_width
-            road_wheel, pedal = counter_steer(obs, lane, 0.04), np.zeros(len(obs))
+            road_wheel, pedal = counter_steer(obs, lane, LANE_GAIN), np.zeros(len(obs))
         return np.stack([pedal, steering.rate_toward(road_wheel, obs)], axis=1).astype(np.float32)
 
     return act

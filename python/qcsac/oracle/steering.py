@@ -18,6 +18,14 @@ from qcsac.sim import Obs, rate_command
 
 TRACKING_GAIN = 20.0
 """Steering-wheel rate per radian of steering-wheel angle error [1/s]."""
+LANE_GAIN = 0.04
+"""Road-wheel angle per metre of lane error of the lane-holding law [rad/m]."""
+BRAKE = -0.3
+"""Hardest pedal of the speed law: about threshold braking on this road (harder locks the wheels)."""
+SPEED_GAIN = 0.3
+"""Pedal per m/s of speed error of the speed law."""
+THROTTLE = 0.4
+"""Most throttle of the speed law."""
 
 
 @dataclass(frozen=True)
