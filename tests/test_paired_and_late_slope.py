@@ -119,3 +119,24 @@ def test_welch_interval_by_hand() -> None:
     assert welch_interval([0.5, 0.5], [0.25, 0.25])["ci95"] == [0.25, 0.25]
     with pytest.raises(ValueError, match="at least 2 runs a side"):
         welch_interval([0.5], [0.2, 0.3])
+
+
+def test_welchs_p_mann_whitney_and_holm_by_hand() -> None:
+    from qcsac.study.stats import holm, mann_whitney, welch_test
+
+    # t = 0.3 / sqrt(0.01/3 + 0.01/3) = 3.674 on 4 df: two-sided p = 0.02131 (t tables).
+    result = welch_test([0.5, 0.6, 0.7], [0.2, 0.3, 0.4])
+    assert result["t"] == pytest.approx(0.3 / math.sqrt(0.02 / 3)) and result["p"] == pytest.approx(0.02131, abs=1e-4)
+    assert welch_test([0.5, 0.5], [0.5, 0.5])["p"] == 1.0
+    # Every x above every y, three a side: U = 9, and the exact two-sided p is 2 / C(6, 3) = 0.1,
+    # the smallest three runs a side can give; five a side: 2 / C(10, 5) = 0.0079.
+    assert mann_whitney([0.5, 0.6, 0.7], [0.2, 0.3, 0.4]) == {
+        "u": 9.0,
+        "p": pytest.approx(0.1),
+        "exact": True,
+        "runs": [3, 3],
+    }
+    assert mann_whitney([6.0, 7, 8, 9, 10], [1.0, 2, 3, 4, 5])["p"] == pytest.approx(2 / 252)
+    # Holm: sorted 0.01, 0.03, 0.04 become 3·0.01, max(0.03, 2·0.03), max(0.06, 0.04), in place.
+    assert holm([0.04, 0.01, 0.03]) == pytest.approx([0.06, 0.03, 0.06])
+    assert holm([0.5, 0.9]) == pytest.approx([1.0, 1.0]) and holm([]) == []

@@ -155,6 +155,42 @@ def mean_interval(values: list[float]) -> dict[str, Any]:
     return {"mean": float(v.mean()), "ci95": [float(v.mean() - half), float(v.mean() + half)], "runs": len(v)}
 
 
+def welch_test(x: list[float], y: list[float]) -> dict[str, Any]:
+    """:func:`welch_interval` with Welch's two-sided t-test p-value of no difference (1 where
+    both sides are constant and equal, 0 where constant and different)."""
+    out = welch_interval(x, y)
+    if out["df"] is None:
+        return out | {"p": 1.0 if out["difference"] == 0 else 0.0}
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    t_dist = require("scipy.stats", "study", "Welch's t-test").t
+    t = out["difference"] / math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+    return out | {"t": float(t), "p": float(2.0 * t_dist.sf(abs(t), out["df"]))}
+
+
+def mann_whitney(x: list[float], y: list[float]) -> dict[str, Any]:
+    """The Mann–Whitney U test of per-run scores, two-sided: U of x, and the exact p where
+    there are no ties (scipy's asymptotic one otherwise). With three runs a side the
+    smallest possible p is 0.10, with five 0.008: few runs cannot show much."""
+    stats = require("scipy.stats", "study", "the Mann-Whitney test")
+    ties = len(set(x) | set(y)) < len(x) + len(y)
+    result = stats.mannwhitneyu(x, y, alternative="two-sided", method="asymptotic" if ties else "exact")
+    return {"u": float(result.statistic), "p": float(result.pvalue), "exact": not ties, "runs": [len(x), len(y)]}
+
+
+def holm(pvalues: list[float]) -> list[float]:
+    """Holm's step-down adjustment of a family's p-values, in their order: the k-th smallest
+    is multiplied by (m − k + 1), kept monotone, capped at 1. A contrast is shown at
+    family-wise level α where its adjusted p < α."""
+    m = len(pvalues)
+    order = sorted(range(m), key=lambda i: pvalues[i])
+    adjusted = [0.0] * m
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * pvalues[i]))
+        adjusted[i] = running
+    return adjusted
+
+
 def welch_interval(x: list[float], y: list[float]) -> dict[str, Any]:
     """mean(x) − mean(y) with Welch's t 95% interval (unequal variances, Welch–Satterthwaite
     degrees of freedom; two or more values a side). With three runs a side a percentile
