@@ -227,9 +227,10 @@ def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
     assert train_main(["--help"]) == 0
     text = capsys.readouterr().out
     assert ":data:" not in text and "``" not in text and "--threads" in text
-    # "--threads ... see the description for why": the description says why.
+    # "--threads": torch's, one per process, and the description says why, citing the measurement.
     flat = " ".join(text.split())
-    assert "see the description for why" in flat and "run two processes of one thread each" in flat
+    assert "torch threads of the learner" in flat and "run two processes of one thread each" in flat
+    assert "docs/learners.md" in flat
 
 
 def test_evaluate_takes_a_run_folder_its_policy_and_its_checkpoint(demo_file: Path, tmp_path: Path) -> None:

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 __all__ = [
     "ACTION_SIZE",
     "DEFAULT_BENCHMARK",
+    "GRIP_WINDOW",
     "OBSERVATION_FIELDS",
     "REWARD_TERMS",
     "BatchSim",
@@ -16,10 +17,12 @@ __all__ = [
     "benchmark_outcomes",
     "benchmarks",
     "outcome_names",
+    "value_ranges",
 ]
 
 ACTION_SIZE: Final[int]
 DEFAULT_BENCHMARK: Final[str]
+GRIP_WINDOW: Final[int]
 OBSERVATION_FIELDS: Final[list[str]]
 REWARD_TERMS: Final[list[str]]
 

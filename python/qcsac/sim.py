@@ -24,6 +24,7 @@ from qcsac._memory import check_fits
 from qcsac._sim import (
     ACTION_SIZE,
     DEFAULT_BENCHMARK,
+    GRIP_WINDOW,
     OBSERVATION_FIELDS,
     BatchSnapshot,
     benchmark_outcomes,
@@ -39,6 +40,7 @@ __all__ = [
     "DEFAULT_BENCHMARK",
     "ENDINGS",
     "ENDING_LABELS",
+    "GRIP_WINDOW",
     "OBSERVATION_SIZE",
     "OUTCOME_LABELS",
     "REWARD_TERMS",

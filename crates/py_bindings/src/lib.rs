@@ -31,6 +31,11 @@ mod _sim {
     #[pymodule_export]
     const OBSERVATION_FIELDS: [&str; vehicle_sim::observation::index::RAYS] = vehicle_sim::observation::index::NAMES;
 
+    /// Benchmark v3's grip window: steps after passing the last obstacle within which the
+    /// grip streak must be complete (`no_grip` otherwise).
+    #[pymodule_export]
+    const GRIP_WINDOW: u32 = vehicle_sim::benchmark::GRIP_WINDOW;
+
     /// The reward terms of `info["reward_terms"]`, by column.
     #[pymodule_export]
     const REWARD_TERMS: [&str; vehicle_sim::reward::NUM_TERMS] = vehicle_sim::reward::TERM_NAMES;

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from qcsac.demos.perception import RoadGeometry
 from qcsac.demos.settings import DemonstratorSettings
-from qcsac.sim import Obs, rate_command
+from qcsac.sim import Obs, episode_steps, rate_command
 
 FloatArray = NDArray[np.float64]
 
@@ -133,7 +133,7 @@ class Demonstrator:
         chassis = config["vehicle"]["chassis"]
         self._wheelbase = float(chassis["cg_to_front_axle"]) + float(chassis["cg_to_rear_axle"])
         self._rear_share = float(chassis["cg_to_rear_axle"]) / self._wheelbase
-        self.max_steps = math.ceil(float(config["termination"]["timeout"]) / self._dt - 1e-9) + 1
+        self.max_steps = episode_steps(config) + 1
         n, lanes = num_envs, self.geometry.lanes
         self._history = np.zeros(
             (n, settings.perception_delay_steps[1] + 1, self.geometry.observation_size), dtype=np.float32

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from qcsac.run_folder import RunFolderError
-from qcsac.sim import DEFAULT_BENCHMARK, check_benchmark, recorded_benchmark
+from qcsac.sim import DEFAULT_BENCHMARK, check_benchmark, episode_steps, recorded_benchmark
 
 METHODS = ("qcsac", "sac", "bcsac", "bc")
 """Learners: QC-SAC, SAC (no demonstrations), BC-SAC (SAC + λ·log π(a_E|s_E)), BC."""
@@ -235,10 +235,8 @@ class TrainSettings:
 
     @property
     def longest_episode(self) -> int:
-        """Steps of the longest possible episode: the timeout over the control step (600 by default)."""
-        timeout = float(self.config.get("termination", {}).get("timeout", 30.0))
-        dt = float(self.config.get("timing", {}).get("control_dt", 0.05))
-        return math.ceil(timeout / dt - 1e-9)
+        """Steps of the longest possible episode (``qcsac.sim.episode_steps``: 600 by default)."""
+        return episode_steps(self.config or None)
 
     @property
     def uses_qco(self) -> bool:

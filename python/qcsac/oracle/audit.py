@@ -17,7 +17,7 @@ The audit reports each driver's mean return and outcome mix over the same scenar
 The benchmark holds when no driver that does not succeed has a higher mean return than
 one that does.
 
-It also scores every episode under a proposed rule, the grip window (docs/benchmark.md):
+It also scores every episode under benchmark v3's rule, the grip window (docs/benchmark.md):
 a car past every obstacle that has not completed its grip streak within
 :data:`GRIP_WINDOW` steps of passing has failed to regain grip, and the episode ends
 there with −50. The drivers do not look at the rule, so cutting each recorded episode
@@ -36,14 +36,10 @@ from numpy.typing import NDArray
 from qcsac.oracle.labels import Label, obstacle_end
 from qcsac.oracle.replay import roll_out
 from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
-from qcsac.sim import BatchSim, Obs, Outcome, full_config, rules
+from qcsac.sim import GRIP_WINDOW, BatchSim, Obs, Outcome, episode_steps, full_config, rules
 
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
-GRIP_WINDOW = 150
-"""Steps after passing the last obstacle within which the proposed rule wants the grip streak
-complete (7.5 s: enough for a full 100-step streak begun at the pass, too short for a
-post-pass reward of about +0.6 a step to outweigh the −50)."""
 
 
 @dataclass(frozen=True)
@@ -226,7 +222,7 @@ def play_pinned(
 ) -> tuple[list[Outcome], NDArray[np.float32], NDArray[np.int64]]:
     """Each row's first episode on its pinned scenario (``oracle.replay.roll_out``, up to the
     timeout): outcome, (N, steps) rewards (0 after its end) and its step count."""
-    horizon = math.ceil(float(config["termination"]["timeout"]) / float(config["timing"]["control_dt"]) - 1e-9)
+    horizon = episode_steps(config)
     driver.start(np.arange(len(scenarios), dtype=np.int64), np.zeros((len(scenarios), 0), dtype=np.float32))
     r = roll_out(scenarios, lambda obs, _: driver(obs), horizon, config, threads, benchmark=benchmark)
     return (
