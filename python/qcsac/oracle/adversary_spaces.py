@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label
-from qcsac.oracle.replay import Controller
+from qcsac.oracle.replay import Controller, play_plans
 from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
 from qcsac.sim import Obs
 
@@ -100,9 +100,7 @@ class SearchDriver:
         n = len(self.plans)
         actions = np.zeros((n, 2), dtype=np.float32)
         mine = t >= self.takeover
-        for i in np.flatnonzero(~mine):
-            plan = self.plans[i]
-            actions[i] = plan[min(t, len(plan) - 1)]
+        play_plans(actions, self.plans, np.flatnonzero(~mine), t)
         rows = np.flatnonzero(mine)
         if rows.size:
             o, th = obs[rows], self.theta[rows]
@@ -219,9 +217,7 @@ class RichDriver:
         speed = np.asarray(state["speed"])
         self.slow = np.where(speed < self.stall_speed, self.slow + 1, 0)
         mine = t >= self.takeover
-        for i in np.flatnonzero(~mine):
-            plan = self.plans[i]
-            actions[i] = plan[min(t, len(plan) - 1)]
+        play_plans(actions, self.plans, np.flatnonzero(~mine), t)
         rows = np.flatnonzero(mine)
         if rows.size:
             o, th, at = obs[rows], self.theta[rows], np.arange(rows.size)

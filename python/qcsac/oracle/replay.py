@@ -47,6 +47,16 @@ class Rollouts:
         return won
 
 
+def play_plans(
+    actions: NDArray[np.float32], plans: Sequence[NDArray[np.float32]], rows: NDArray[np.int64], t: int
+) -> None:
+    """Writes step ``t`` of each row's planned actions into ``actions`` (the plan's last action
+    once it has run out): "replay the oracle's course, then drive a law", the first half."""
+    for i in rows:
+        plan = plans[i]
+        actions[i] = plan[min(t, len(plan) - 1)]
+
+
 def roll_out(
     pins: Sequence[dict[str, Any]],
     controller: Controller,
