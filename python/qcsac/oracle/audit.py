@@ -34,9 +34,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from qcsac.oracle.labels import Label, obstacle_end
-from qcsac.oracle.replay import roll_out
+from qcsac.oracle.replay import play_plans, roll_out
 from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
-from qcsac.sim import GRIP_WINDOW, BatchSim, Obs, Outcome, episode_steps, full_config, rules
+from qcsac.sim import GRIP_WINDOW, BatchSim, FirstEpisodes, Obs, Outcome, episode_steps, full_config, rules
 
 WEAVES: tuple[tuple[float, float], ...] = ((2.0, 1.0), (2.0, 2.0), (4.0, 1.0), (4.0, 2.0))
 """(amplitude [deg], period [s]) of the weaves tried; the audit reports each."""
@@ -142,19 +142,22 @@ def pass_steps(
     labels: list[Label], config: dict[str, Any], threads: int | None = None, *, benchmark: str
 ) -> NDArray[np.int64]:
     """The first step after which each label's car has its rear beyond the last obstacle."""
-    n = len(labels)
-    sim = BatchSim(n, seed=0, config=config, threads=threads, benchmark=benchmark)
-    sim.reset(scenarios=[label.scenario for label in labels])
+    sim = BatchSim(len(labels), seed=0, config=config, threads=threads, benchmark=benchmark)
+    obs = sim.reset(scenarios=[label.scenario for label in labels])
     end = obstacle_end([label.scenario for label in labels], config)
-    steps = np.full(n, -1, dtype=np.int64)
-    length = max(len(label.actions) for label in labels if label.actions is not None)
-    for t in range(length):
-        plan = np.array(
-            [label.actions[min(t, len(label.actions) - 1)] for label in labels if label.actions is not None]
-        )
-        sim.step(plan.astype(np.float32))
+    plans = [label.actions for label in labels if label.actions is not None]
+    steps = np.full(len(labels), -1, dtype=np.int64)
+    rows = np.arange(len(plans))
+    horizon = max(len(plan) for plan in plans)
+
+    def act(_: NDArray[np.float32], t: int) -> NDArray[np.float32]:
+        actions = np.zeros((len(plans), 2), dtype=np.float32)
+        play_plans(actions, plans, rows, t)
+        return actions
+
+    for step in FirstEpisodes(sim, obs, act, horizon):
         rear = footprint_rear_x(sim.vehicle_state(last_step=True), config)
-        steps[(steps < 0) & (rear > end)] = t + 1
+        steps[(steps < 0) & (rear > end)] = step.t + 1
     if (steps < 0).any():
         raise RuntimeError("a label's actions never pass the last obstacle")
     return steps
