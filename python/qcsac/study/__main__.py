@@ -177,7 +177,8 @@ def table(summaries: list[GroupSummary]) -> str:
     return "\n".join([head, *rows])
 
 
-def _main(argv: list[str] | None = None) -> int:
+def build_parser() -> Parser:
+    """The command line."""
     parser = Parser(prog="python -m qcsac.study", description=__doc__)
     parser.add_argument("root", type=Path, help="a folder of run folders (a sweep's --root), or one run folder")
     parser.add_argument(
@@ -239,10 +240,11 @@ def _main(argv: list[str] | None = None) -> int:
         help="score and report the runs on this benchmark version instead of the ones they trained on "
         "(each run's VERSION-rescore-sS-nN.json; no retraining)",
     )
-    args = parser.parse_args(argv)
-    episodes = args.evaluate if args.evaluate is not None else args.episodes
-    if episodes < 1:
-        parser.error(f"the test scenarios must be at least 1, got {episodes}")
+    return parser
+
+
+def scored_runs(args: Any, episodes: int) -> list[RunRecord]:
+    """The runs the command line selects, after the scoring and labelling it asks for."""
     where = parse_where(args.where)
     runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
     one_benchmark(runs, args.rescore)
@@ -262,6 +264,16 @@ def _main(argv: list[str] | None = None) -> int:
     if args.relabel:
         relabel(runs, episodes, args.eval_seed, args.rescore)
         runs = select(load_runs(args.root, args.eval_seed, episodes, args.rescore), where)
+    return runs
+
+
+def _main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    episodes = args.evaluate if args.evaluate is not None else args.episodes
+    if episodes < 1:
+        parser.error(f"the test scenarios must be at least 1, got {episodes}")
+    runs = scored_runs(args, episodes)
     groups = group_runs(runs, args.by)
     summaries = summarize_groups(groups)
     print(table(summaries))
