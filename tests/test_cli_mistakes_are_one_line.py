@@ -346,3 +346,13 @@ def test_threads_says_which_and_refuses_less_than_one(module: str, capsys: pytes
     status = command.main(["--threads", "0"])
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and "--threads" in err and "must be at least 1, got 0" in err, err
+
+
+def test_bench_learner_is_one_door_to_the_learners_benchmark(capsys: pytest.CaptureFixture[str]) -> None:
+    """``python -m qcsac.bench --learner`` is ``python -m qcsac.bench.learner``, options and all."""
+    from qcsac.bench import learner, simulator
+
+    assert simulator.main(["--learner", "--help"]) == 0
+    via_bench = capsys.readouterr().out
+    assert learner.main(["--help"]) == 0
+    assert via_bench == capsys.readouterr().out and "--update-paths" in via_bench

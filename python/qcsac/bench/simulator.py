@@ -320,6 +320,11 @@ def compare(summary: dict[str, Any], rust: dict[tuple[int, int], float]) -> None
 
 
 def _main(argv: list[str] | None = None) -> int:
+    given = sys.argv[1:] if argv is None else argv
+    if "--learner" in given:  # one door to the learners' benchmark: its own command line
+        from qcsac.bench import learner as learner_bench
+
+        return learner_bench._main([a for a in given if a != "--learner"])
     parser = Parser(prog=PROG, description=__doc__)
     parser.add_argument("--seconds", type=float, default=2.0, help="measuring time per case and round [s]")
     parser.add_argument("--rounds", type=int, default=3, help="rounds over all cases (medians over these)")
@@ -330,10 +335,9 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the summary here")
     parser.add_argument("--compare", type=Path, help="JSON of `cargo bench ... -- --json PATH` to compare with")
     parser.add_argument(
-        "--learner", action="store_true", help="gradient updates/s of the learners (and SB3's SAC) instead"
-    )
-    parser.add_argument(
-        "--precision", nargs="+", choices=("fp32", "bf16"), help="with --learner: precisions (default: both)"
+        "--learner",
+        action="store_true",
+        help="the learners' benchmark instead, python -m qcsac.bench.learner, with its options (see its --help)",
     )
     parser.add_argument("--child", nargs=3, metavar=("ENVS", "THREADS", "SECONDS"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -341,17 +345,6 @@ def _main(argv: list[str] | None = None) -> int:
         parser.error("--seconds must be positive, --rounds at least 1")
     if args.child:
         _child(int(args.child[0]), int(args.child[1]), float(args.child[2]))
-        return 0
-    if args.learner:
-        from qcsac.bench import learner as learner_bench
-
-        summary = learner_bench.run(args.seconds, args.precision)
-        for key in ("learner", "precision_ab"):
-            for row in summary[key]:
-                print(json.dumps(row))
-        print(json.dumps(summary["machine"]))
-        if args.json:
-            write_json(args.json, summary)
         return 0
     rust = rust_rates(args.compare) if args.compare else None  # before the minute of measuring
     cores = os.cpu_count() or 1
