@@ -84,7 +84,7 @@ ORDER = tuple(dict.fromkeys(name for _, names in FIGURES.values() for name in na
 LATE = (2000, 3000)
 """The episodes over which the held-out success slope is taken: the paper says QC-SAC
 without SDDU declines after about 2,000 episodes."""
-CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved"})
+CONFIG_KEYS = frozenset({"method", "ablation", "qnfd", "sddu", "seed", "resolved", "demos"})
 NOT_COMPARED = frozenset({"episodes", "device", "eval_every", "eval_episodes", "checkpoint_every", "status_every"})
 
 
@@ -103,12 +103,20 @@ def configuration(settings: dict[str, Any]) -> str:
     return base + "".join(f" + {name.upper().replace('QNFD', 'QNfD')}" for name in extras)
 
 
+def configuration_name(settings: dict[str, Any]) -> str:
+    """:func:`configuration`, with a demonstration file of the run's own named after it
+    (``QC-SAC (oracle-demos-200-s0-v3)``): the same learner on other demonstrations."""
+    name = configuration(settings)
+    demos = settings.get("demos")
+    return name if not demos else f"{name} ({Path(str(demos)).stem})"
+
+
 def by_configuration(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
     """Runs by configuration in the paper's order, seeds ascending; a run that differs
     from the others in anything but configuration, seed and reporting is a ValueError."""
     groups: dict[str, list[RunRecord]] = {}
     for r in runs:
-        groups.setdefault(configuration(r.settings), []).append(r)
+        groups.setdefault(configuration_name(r.settings), []).append(r)
     _check_one_study(runs)
     ordered = {name: sorted(groups[name], key=lambda r: r.seed) for name in ORDER if name in groups}
     return ordered | {name: groups[name] for name in groups if name not in ordered}

@@ -1,0 +1,46 @@
+"""The over-runs contrasts of a study's protocol (``qcsac.study.contrasts``): each contrast's
+Welch, Mann–Whitney and P(improvement) on its runs, Holm's adjustment over the family, and a
+contrast without runs left out of the adjustment, by hand."""
+
+from __future__ import annotations
+
+import pytest
+
+from qcsac.study.contrasts import V3_PROTOCOL, Contrast, family, markdown
+from qcsac.study.stats import holm, welch_test
+
+RUNS = {
+    ("A", "test"): [0.50, 0.60, 0.70],
+    ("B", "test"): [0.20, 0.30, 0.40],
+    ("C", "test"): [0.45, 0.55, 0.65],
+    ("A", "early"): [0.30, 0.20, 0.25],
+    ("B", "early"): [0.10, 0.15, 0.05],
+}
+
+
+def values(config: str, measure: str) -> list[float] | None:
+    return RUNS.get((config, measure))
+
+
+def test_a_family_is_holm_adjusted_over_the_contrasts_it_can_test() -> None:
+    contrasts = [Contrast("1", "A", "B"), Contrast("2", "A", "C"), Contrast("3", "A", "B", "early"),
+                 Contrast("4", "A", "D")]  # fmt: skip
+    rows = family(contrasts, values)
+    welch = [welch_test(RUNS[("A", "test")], RUNS[("B", "test")])["p"],
+             welch_test(RUNS[("A", "test")], RUNS[("C", "test")])["p"],
+             welch_test(RUNS[("A", "early")], RUNS[("B", "early")])["p"]]  # fmt: skip
+    assert [r["holm_p"] for r in rows[:3]] == pytest.approx(holm(welch))
+    # A − B: +0.3, t = 3.67 on 4 df, p = 0.021, Holm over three: 3 × 0.021 (the smallest).
+    assert rows[0]["welch"]["difference"] == pytest.approx(0.3) and rows[0]["holm_p"] == pytest.approx(3 * welch[0])
+    assert rows[0]["mann_whitney"]["p"] == pytest.approx(0.1) and rows[0]["improvement"]["probability"] == 1.0
+    # A − C: +0.05 with the same spread, far from shown.
+    assert not rows[1]["shown"] and rows[1]["holm_p"] > 0.5
+    # D has no runs: reported, not tested, not in the adjustment.
+    assert rows[3]["runs"] == [3, 0] and "welch" not in rows[3] and "holm_p" not in rows[3]
+    text = markdown(rows)
+    assert "| 1 | A − B | test | 3 / 3 | +30.0 [" in text and "(fewer than 2 runs a side)" in text
+
+
+def test_the_v3_protocols_family_is_its_thirteen_contrasts() -> None:
+    assert [c.label.split()[0] for c in V3_PROTOCOL] == [str(k) for k in range(1, 14)]
+    assert sum(c.measure == "early" for c in V3_PROTOCOL) == 1
