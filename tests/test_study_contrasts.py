@@ -44,3 +44,24 @@ def test_a_family_is_holm_adjusted_over_the_contrasts_it_can_test() -> None:
 def test_the_v3_protocols_family_is_its_thirteen_contrasts() -> None:
     assert [c.label.split()[0] for c in V3_PROTOCOL] == [str(k) for k in range(1, 14)]
     assert sum(c.measure == "early" for c in V3_PROTOCOL) == 1
+
+
+def test_the_reports_measures_are_test_success_and_the_early_held_out_mean() -> None:
+    from pathlib import Path
+
+    from qcsac.study.records import CurvePoint, RunRecord
+    from qcsac.study.report import run_values
+
+    def run(seed: int, test: float | None, early: list[float], episodes: int = 3000) -> RunRecord:
+        curve = [CurvePoint(50 * (k + 1), s, None, 0, 0.0) for k, s in enumerate(early)]
+        curve.append(CurvePoint(1050, 0.99, None, 0, 0.0))  # past the early window: left out
+        score = None if test is None else {"success_rate": test}
+        return RunRecord(Path(f"r{seed}"), {"seed": seed}, curve, episodes, 0, 0.0, score)
+
+    groups = {"A": [run(0, 0.5, [0.0, 0.2]), run(1, 0.7, [0.4, 0.6])], "B": [run(0, 0.1, [0.1]), run(1, None, [0.3])],
+              "C": [run(0, 0.2, [0.1], episodes=800)]}  # fmt: skip
+    values = run_values(groups)
+    assert values("A", "test") == [0.5, 0.7] and values("A", "early") == pytest.approx([0.1, 0.5])
+    assert values("B", "test") is None, "not every run scored yet"
+    assert values("C", "early") is None, "not trained through the early window"
+    assert values("D", "test") is None

@@ -36,6 +36,7 @@ import numpy as np
 from qcsac._io import write_atomic, write_json
 from qcsac.extras import require
 from qcsac.sim import Outcome, rules
+from qcsac.study import contrasts
 from qcsac.study.records import RunRecord
 from qcsac.study.stats import (
     MIN_RUNS,
@@ -480,6 +481,25 @@ def _interval_panel(ax: Any, present: dict[str, list[RunRecord]], colours: list[
     ax.set_xlim(0, 100)
 
 
+def run_values(groups: dict[str, list[RunRecord]]) -> contrasts.Values:
+    """Each configuration's per-run measure for :mod:`~qcsac.study.contrasts`: test success of
+    its scored runs (None until every run is scored), or their mean held-out success over
+    :data:`~qcsac.study.contrasts.EARLY` (None until every run has trained through it)."""
+
+    def values(name: str, measure: str) -> list[float] | None:
+        runs = groups.get(name)
+        if not runs:
+            return None
+        if measure == "test":
+            scored = [float(r.test["success_rate"]) for r in runs if r.test is not None]
+            return scored if len(scored) == len(runs) else None
+        first, last = contrasts.EARLY
+        early = [[p.success_rate for p in r.curve if first <= p.episode <= last] for r in runs if r.episodes >= last]
+        return [float(np.mean(e)) for e in early] if len(early) == len(runs) and all(early) else None
+
+    return values
+
+
 def write_report(runs: list[RunRecord], out: Path, benchmark: str) -> list[Path]:
     """Writes table1.md, the figures that have runs, and report.json into ``out``, for runs
     scored on version ``benchmark`` (the paper's Table I and Fig. 7 are v2's)."""
@@ -487,7 +507,12 @@ def write_report(runs: list[RunRecord], out: Path, benchmark: str) -> list[Path]
     groups = by_configuration(runs)
     rows = table_rows(groups, failure_labels)
     paired, slopes = paired_tests(groups), late_slopes(groups)
-    written = [write_atomic(out / "table1.md", markdown(rows, paired, slopes, failure_labels=failure_labels))]
+    table = markdown(rows, paired, slopes, failure_labels=failure_labels)
+    # v3's study has a protocol with a family of contrasts over runs (results/study-v3/README.md).
+    family = contrasts.family(contrasts.V3_PROTOCOL, run_values(groups)) if benchmark == "v3" else None
+    if family is not None:
+        table += "\n## Contrasts over runs (the protocol's family, Holm-adjusted)\n\n" + contrasts.markdown(family)
+    written = [write_atomic(out / "table1.md", table)]
     for key in FIGURES:
         path = out / f"fig{key}.png"
         if figure(key, groups, path):
@@ -498,6 +523,7 @@ def write_report(runs: list[RunRecord], out: Path, benchmark: str) -> list[Path]
         "improvement": improvements(rows),
         "paired_over_scenarios": paired,
         "late_slope": slopes,
+        **({"contrasts": family} if family is not None else {}),
         "smoothing_episodes": SMOOTHING,
         "runs": {name: [r.name for r in group] for name, group in groups.items()},
     }
