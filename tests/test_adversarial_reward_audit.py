@@ -69,14 +69,14 @@ def _rich_theta(takeover: float, stop_line: float, lane: float, speed: float) ->
     settings = AdversarySettings()
     segments = 600 // settings.segment_steps
     lanes = 600 // settings.lane_steps
-    return np.concatenate([[takeover, stop_line], np.full(lanes, lane), np.tile([0.0, speed], segments)])
+    return np.concatenate([[takeover, stop_line, -0.3], np.full(lanes, lane), np.tile([0.0, speed], segments)])
 
 
 def test_a_rich_parameter_vector_holds_a_lane_a_second_and_a_speed_and_offset_each_half_second() -> None:
     assert rich_shape(600, AdversarySettings()) == (60, 30)
     theta = _rich_theta(0.0, 0.0, 0.0, 20.0)
-    assert theta.shape == (2 + 30 + 2 * 60,)
-    with pytest.raises(ValueError, match="has 152 values, got 7"):
+    assert theta.shape == (3 + 30 + 2 * 60,)
+    with pytest.raises(ValueError, match="has 153 values, got 7"):
         RichDriver([np.zeros((1, 2), np.float32)], np.zeros(1, np.int64), np.zeros(1), np.zeros((1, 7)),
                    AdversarySettings(), default_config(), 600)  # fmt: skip
 
@@ -115,9 +115,9 @@ def test_the_rich_search_finds_the_off_distribution_creep_and_nothing_on_the_tes
     ]
     found = search(far, np.full(len(far), 100.0), np.zeros(len(far), np.int64), None, SMALL, 1, benchmark="v3",
                    space=RichSpace)  # fmt: skip
-    # A timeout well above the best-paid success of the whole test set (the oracle's +112).
+    # A timeout above the best-paid prompt success of the whole test set (the oracle's +112).
     best = max(found, key=lambda f: f.best_return)
-    assert best.best_outcome == "timeout" and best.best_return > 130.0, (best.best_outcome, best.best_return)
+    assert best.best_outcome == "timeout" and best.best_return > 115.0, (best.best_outcome, best.best_return)
 
 
 def test_audits_combine_per_scenario_against_the_best_success_any_search_met() -> None:

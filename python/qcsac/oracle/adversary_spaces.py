@@ -28,6 +28,8 @@ from qcsac.oracle.replay import Controller, play_plans
 from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
 from qcsac.sim import Obs
 
+HEAD = 3
+"""Values of a rich parameter vector before its lane targets: take-over, stop line, braking limit."""
 STOP_DECELERATION = 2.5
 """Deceleration the rich space's speed law plans a stop at the stop line with [m/s²]: half
 of what this road gives, so it stops where it means to."""
@@ -70,6 +72,11 @@ class AdversarySettings:
     """Initial mean of the rich space's stop line [m from the last obstacle's far face]."""
     initial_stop_line_std: float = 20.0
     """Initial spread of the stop line [m]."""
+    initial_brake: float = -0.35
+    """Initial mean of the rich space's braking limit (the pedal that stops this car shortest
+    from 70 km/h while it holds its lane without locking the wheels)."""
+    initial_brake_std: float = 0.2
+    """Initial spread of the braking limit."""
     seed: int = 0
     """Seeds the candidates' draws."""
 
@@ -166,8 +173,10 @@ class Space(Protocol):
 class RichDriver:
     """Row i replays ``plans[i]`` until its take-over step, then drives the law with
     ``theta[i]`` = [take-over (a fraction of ``latest[i]``), stop line (m from the last
-    obstacle's far face), a lane target per ``lane_steps``, then per ``segment_steps`` a
-    road-wheel offset and a speed target], segments counted from the first step.
+    obstacle's far face), braking limit (the hardest pedal, in [−1, −0.05]: from the
+    scripted audit's −0.3 to locked wheels), a lane target per ``lane_steps``, then per
+    ``segment_steps`` a road-wheel offset and a speed target], segments counted from the
+    first step (:data:`HEAD` values before the lanes).
 
     The speed law never lets the rear run past the stop line (it asks for no more than
     √(2·``STOP_DECELERATION``·room)), and a car about to stall (below the stall speed for
@@ -187,11 +196,12 @@ class RichDriver:
         self.plans, self.theta, self.config = plans, theta, config
         self.takeover = np.round(np.clip(theta[:, 0], 0.0, 1.0) * latest).astype(np.int64)
         self.stop_line = last_far_face + theta[:, 1]
+        self.brake = np.clip(theta[:, 2], -1.0, -0.05)
         self.lane_steps, self.segment_steps = settings.lane_steps, settings.segment_steps
         self.segments, self.lanes = rich_shape(horizon, settings)
-        if theta.shape[1] != 2 + self.lanes + 2 * self.segments:
+        if theta.shape[1] != HEAD + self.lanes + 2 * self.segments:
             raise ValueError(
-                f"a rich parameter vector over {horizon} steps has {2 + self.lanes + 2 * self.segments} values, "
+                f"a rich parameter vector over {horizon} steps has {HEAD + self.lanes + 2 * self.segments} values, "
                 f"got {theta.shape[1]}"
             )
         self.steering = Steering.of(config)
@@ -221,12 +231,12 @@ class RichDriver:
         rows = np.flatnonzero(mine)
         if rows.size:
             o, th, at = obs[rows], self.theta[rows], np.arange(rows.size)
-            lane = np.clip(th[at, 2 + min(t // self.lane_steps, self.lanes - 1)], -self.lane, self.lane)
-            k = 2 + self.lanes + 2 * min(t // self.segment_steps, self.segments - 1)
+            lane = np.clip(th[at, HEAD + min(t // self.lane_steps, self.lanes - 1)], -self.lane, self.lane)
+            k = HEAD + self.lanes + 2 * min(t // self.segment_steps, self.segments - 1)
             wheel = counter_steer(o, lane, LANE_GAIN) + th[at, k]
             room = np.maximum(self.stop_line[rows] - footprint_rear_x(state, self.config)[rows], 0.0)
             target = np.minimum(np.maximum(th[at, k + 1], 0.0), np.sqrt(2.0 * STOP_DECELERATION * room))
-            pedal = np.clip(SPEED_GAIN * (target - o[:, Obs.V_LONG]), BRAKE, THROTTLE)
+            pedal = np.clip(SPEED_GAIN * (target - o[:, Obs.V_LONG]), self.brake[rows], THROTTLE)
             pulse = (self.slow[rows] >= self.dodge_at) | (
                 self.pulsing[rows] & (speed[rows] < DODGE_SPEED * self.stall_speed)
             )
@@ -238,7 +248,7 @@ class RichDriver:
 
 def rich_shape(horizon: int, settings: AdversarySettings) -> tuple[int, int]:
     """(segments, lane targets) of a rich parameter vector over ``horizon`` steps: its width is
-    2 + lane targets + 2·segments."""
+    :data:`HEAD` + lane targets + 2·segments."""
     segments = math.ceil(horizon / settings.segment_steps)
     return segments, math.ceil(segments * settings.segment_steps / settings.lane_steps)
 
@@ -271,6 +281,7 @@ class RichSpace:
             [
                 np.full((s, 1), 0.5),
                 np.full((s, 1), st.initial_stop_line),
+                np.full((s, 1), st.initial_brake),
                 cross_track[:, lead_lane],
                 pairs.reshape(s, -1),
             ],
@@ -279,12 +290,16 @@ class RichSpace:
         spread = np.tile([st.initial_wheel_std, st.initial_speed_std], segments)
         std = np.tile(
             np.concatenate(
-                [[st.initial_takeover_std, st.initial_stop_line_std], np.full(lanes, st.initial_lane_std), spread]
+                [
+                    [st.initial_takeover_std, st.initial_stop_line_std, st.initial_brake_std],
+                    np.full(lanes, st.initial_lane_std),
+                    spread,
+                ]
             ),
             (s, 1),
         )
         floor = np.concatenate(
-            [[0.02, 0.5], np.full(lanes, 0.1), np.tile([st.min_wheel_std, st.min_speed_std], segments)]
+            [[0.02, 0.5, 0.02], np.full(lanes, 0.1), np.tile([st.min_wheel_std, st.min_speed_std], segments)]
         )
         return mean, std, floor
 
