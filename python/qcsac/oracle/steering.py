@@ -21,7 +21,10 @@ TRACKING_GAIN = 20.0
 LANE_GAIN = 0.04
 """Road-wheel angle per metre of lane error of the lane-holding law [rad/m]."""
 BRAKE = -0.3
-"""Hardest pedal of the speed law: about threshold braking on this road (harder locks the wheels)."""
+"""Hardest pedal of the speed law: a firm stop that keeps the car straight (from 70 km/h,
+kicked, its rear stops at 54.5–56.1 m; −0.4, about threshold braking here, stops it at
+42.2–42.6 m, and −0.5 or harder spins a third or more of the kicked cars: measured over the
+500 test kicks with no obstacles, results/study-v3/audit/README.md)."""
 SPEED_GAIN = 0.3
 """Pedal per m/s of speed error of the speed law."""
 THROTTLE = 0.4
