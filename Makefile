@@ -29,14 +29,18 @@ $(INSTALLED): pyproject.toml $(RUST_SOURCES)
 	$(BIN)/maturin develop --release --extras dev
 	touch $@
 
-# The main job: QC-SAC on the built-in benchmark and demonstrations. Run it again to
-# continue from the last checkpoint.
+# The main job: QC-SAC on benchmark v3 with the built-in demonstrations, then its test score.
+# Run it again to continue from the last checkpoint.
 MAIN_RUN := $(RUNS)/qcsac-full-0
+# The settings of the v3 study's QC-SAC seed 0 (results/study-v3/README.md), so that its score
+# can be set beside the study's runs (results/study-v3/runs/).
+MAIN_SETTINGS := --method qcsac --ablation full --seed 0 --benchmark v3 --hidden 128 --precision fp32 \
+	--update-path fused --eval-every 50 --eval-episodes 100 --episodes 3000
 run: install
 	if [ -f $(MAIN_RUN)/checkpoint.pt ]; then \
 		$(BIN)/python -m qcsac.train --resume $(MAIN_RUN) --threads 1 --json $(MAIN_RUN).json; \
 	else \
-		$(BIN)/python -m qcsac.train --method qcsac --ablation full --seed 0 --threads 1 --out $(MAIN_RUN) --json $(MAIN_RUN).json; \
+		$(BIN)/python -m qcsac.train $(MAIN_SETTINGS) --threads 1 --out $(MAIN_RUN) --json $(MAIN_RUN).json; \
 	fi
 	$(BIN)/python -m qcsac.evaluate $(MAIN_RUN) --episodes 500 --seed 0 --json $(MAIN_RUN)-eval.json
 
