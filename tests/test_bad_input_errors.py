@@ -200,3 +200,18 @@ def test_the_docs_list_every_valid_range() -> None:
     for table in value_ranges().values():
         for field, (lo, hi) in table.items():
             assert f"| `{field}` | {lo:g} … {hi:g} |" in docs, field
+
+
+@pytest.mark.parametrize(
+    ("scenario", "field"),
+    [({"ego_lane": -1}, "ego_lane"), ({"obstacles": [{"distance": 30.0, "lane": -1}]}, r"obstacles\[0\]\.lane"),
+     ({"kick_impulse": "x"}, "kick_impulse"), ({"obstacles": "abc"}, "obstacles")],
+)  # fmt: skip
+def test_a_pin_of_the_wrong_kind_names_its_field(sim: BatchSim, scenario: dict[str, object], field: str) -> None:
+    with pytest.raises(ValueError, match=rf"env 0: `{field}` invalid"):
+        sim.reset(scenarios=[scenario, None, None])
+
+
+def test_a_setting_beyond_its_type_names_itself() -> None:
+    with pytest.raises(ValueError, match=r"`termination\.grip_steps`: invalid value: integer `1099511627776`"):
+        BatchSim(1, seed=0, config={"termination": {"grip_steps": 2**40}})

@@ -171,11 +171,11 @@ pub fn scenario_pins(obj: Option<&Bound<'_, PyAny>>, num_envs: usize) -> PyResul
             return Err(type_error(&format!("scenarios[{i}]"), "a dict or None", item.get_type().name()?));
         }
         let value = to_json(&item, &format!("scenarios[{i}]"))?;
-        let pin = serde_json::from_value(value).map_err(|e| {
+        let pin = serde_path_to_error::deserialize(value).map_err(|e| {
             crate::errors::value_error(SimError::InvalidScenario {
                 env: Some(i),
-                field: "scenario".into(),
-                reason: e.to_string(),
+                field: e.path().to_string(),
+                reason: e.inner().to_string(),
             })
         })?;
         pins.push(Some(pin));

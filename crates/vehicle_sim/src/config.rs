@@ -92,8 +92,8 @@ impl SimConfig {
         }
         let mut merged = Self::default().to_json();
         merge(&mut merged, overrides, "")?;
-        let config: Self = serde_json::from_value(merged)
-            .map_err(|e| SimError::InvalidConfig { field: "config".into(), reason: e.to_string() })?;
+        let config: Self = serde_path_to_error::deserialize(merged)
+            .map_err(|e| SimError::InvalidConfig { field: e.path().to_string(), reason: e.inner().to_string() })?;
         config.validate()?;
         Ok(Self { benchmark, ..config })
     }
