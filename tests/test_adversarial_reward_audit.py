@@ -133,3 +133,5 @@ def test_audits_combine_per_scenario_against_the_best_success_any_search_met() -
     assert two["margin"] == -10.0 and not both["holds"] and both["out_earned_in"] == 1
     with pytest.raises(ValueError, match="one benchmark"):
         combine([a, {**b, "benchmark": "v2"}])
+    with pytest.raises(ValueError, match="one test set"):
+        combine([a, {**b, "selection": {"eval_seed": 0, "obstacle_at": 100.0}}])

@@ -203,7 +203,7 @@ def test_steering_step_matches_std(wheel_deg: float) -> None:
 def test_braking_distance_matches_mb() -> None:
     """Straight braking from 70 km/h on μ = 0.5 at pedal −0.45: stopping distance within 3% of MB at the same torque."""
     mu, speed = 0.5, BENCHMARK_SPEED
-    sim = _ours(mu, speed, scenario={"kick_plate_x": 1e6})
+    sim = _ours(mu, speed, scenario={"kick_plate_x": 1e4})
     sim.reset(scenarios=[{"kick_impulse": 0.0, "obstacles": [], "ego_lane": CENTRE_LANE}])
     pedal = float(np.float32(BRAKE_PEDAL))
     for _ in range(400):

@@ -29,13 +29,14 @@ def test_a_family_is_holm_adjusted_over_the_contrasts_it_can_test() -> None:
     welch = [welch_test(RUNS[("A", "test")], RUNS[("B", "test")])["p"],
              welch_test(RUNS[("A", "test")], RUNS[("C", "test")])["p"],
              welch_test(RUNS[("A", "early")], RUNS[("B", "early")])["p"]]  # fmt: skip
-    assert [r["holm_p"] for r in rows[:3]] == pytest.approx(holm(welch))
-    # A − B: +0.3, t = 3.67 on 4 df, p = 0.021, Holm over three: 3 × 0.021 (the smallest).
-    assert rows[0]["welch"]["difference"] == pytest.approx(0.3) and rows[0]["holm_p"] == pytest.approx(3 * welch[0])
+    # Holm over all four: the one without runs counts with p = 1.
+    assert [r["holm_p"] for r in rows[:3]] == pytest.approx(holm([*welch, 1.0])[:3])
+    # A − B: +0.3, t = 3.67 on 4 df, p = 0.021, Holm over four: 4 × 0.021 (the smallest).
+    assert rows[0]["welch"]["difference"] == pytest.approx(0.3) and rows[0]["holm_p"] == pytest.approx(4 * welch[0])
     assert rows[0]["mann_whitney"]["p"] == pytest.approx(0.1) and rows[0]["improvement"]["probability"] == 1.0
     # A − C: +0.05 with the same spread, far from shown.
     assert not rows[1]["shown"] and rows[1]["holm_p"] > 0.5
-    # D has no runs: reported, not tested, not in the adjustment.
+    # D has no runs: reported, not tested (it counts in the adjustment as p = 1).
     assert rows[3]["runs"] == [3, 0] and "welch" not in rows[3] and "holm_p" not in rows[3]
     text = markdown(rows)
     assert "| 1 | A − B | test | 3 / 3 | +30.0 [" in text and "(fewer than 2 runs a side)" in text
@@ -65,3 +66,9 @@ def test_the_reports_measures_are_test_success_and_the_early_held_out_mean() -> 
     assert values("B", "test") is None, "not every run scored yet"
     assert values("C", "early") is None, "not trained through the early window"
     assert values("D", "test") is None
+
+
+def test_a_difference_against_the_claim_is_not_shown() -> None:
+    runs = {("A", "test"): [0.1, 0.11, 0.12, 0.1, 0.11], ("B", "test"): [0.5, 0.51, 0.52, 0.5, 0.51]}
+    (row,) = family([Contrast("1", "A", "B")], lambda c, m: runs.get((c, m)))
+    assert row["holm_p"] < 0.001 and not row["shown"], "A is far below B: the claim A > B is not shown"

@@ -329,7 +329,10 @@ def test_an_interrupted_sweep_checkpoints_its_runs_and_the_next_resumes_them(tmp
             except subprocess.TimeoutExpired:
                 sweep_process.kill()
     (stopped,) = json.loads((tmp_path / "stopped.json").read_text())["runs"]
-    assert (stopped["state"], stopped["exit_code"]) == ("interrupted", 128 + signal.SIGTERM)  # the sweep stops it with SIGTERM
+    assert (stopped["state"], stopped["exit_code"]) == (
+        "interrupted",
+        128 + signal.SIGTERM,
+    )  # the sweep stops it with SIGTERM
     assert rundir.begin_state(spec.out, spec.target_episodes) == "unfinished"
     done = len(run_metrics(spec.out))
     assert done >= 1, "train checkpointed where it stopped (checkpoint_every is never reached)"

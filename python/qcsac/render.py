@@ -28,7 +28,7 @@ from qcsac._memory import check_fits
 from qcsac.drivers import DEMONSTRATOR, POLICY_NAMES, named_policy
 from qcsac.policy import scoring_benchmark, trained_benchmark
 from qcsac.recording import FORMATS, record_episode, record_episodes
-from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, Policy
+from qcsac.sim import DEFAULT_BENCHMARK, BatchSim, Policy, episode_steps
 from qcsac.topdown import View
 
 PROG = "python -m qcsac.render"
@@ -104,8 +104,11 @@ def _main(argv: list[str] | None = None) -> int:
     fixed_x = -View.behind if args.camera == "fixed" else None
     view = View(pixels_per_metre=args.pixels_per_metre, fixed_x=fixed_x, hud=not args.no_hud)
     width, height = view.size(float(BatchSim(1, seed=0, config=args.config, threads=1).scene(0)["road_half_width"]))
-    # An RGB frame, and the encoder's copies of it: refused before the first is drawn.
-    check_fits(f"--pixels-per-metre {args.pixels_per_metre:g} ({width} × {height} px frames)", 8 * 3 * width * height)
+    # An episode's frames are kept until it is written (a GIF's quantized, a sheet's in RGB):
+    # refused before the first is drawn.
+    frames = episode_steps(args.config) + 1
+    per_frame = width * height * (1 + (3 if args.sheet or args.sheets else 0))
+    check_fits(f"--pixels-per-metre {args.pixels_per_metre:g} ({width} × {height} px frames)", frames * per_frame)
     policy = policy_from(args.policy, args.eval_seed, args.config)
     trained = Path(args.policy).exists()
     benchmark = (

@@ -6,8 +6,9 @@
 #
 # from the checkout's root, with the study's worktree at $TREE (default ../study-v3-tree, the
 # pinned commit with its extension built in). Each worker takes the next run of the file that no
-# worker of this machine has taken (claims live in /tmp, so they die with the session; the run
-# folder's own lock keeps two trainers off one run anyway) and, per run:
+# live worker holds (an flock on /tmp/study-v3-claims/NAME.lock, dropped when its worker dies,
+# so a restarted worker takes its run back; the run folder's own lock keeps two trainers off
+# one run anyway) and, per run:
 #   1. trains (or resumes) it to 1,000, 2,000 and 3,000 episodes, keeping the policy of each
 #      stage in at-E/policy.pt (a raised target resumes bit for bit);
 #   2. scores each kept policy on the 500 test scenarios of evaluation seed 0 (at-E/test-eval-s0-n500.json);
@@ -37,8 +38,9 @@ for ((i = 0; i < n; i++)); do
   one=$(mktemp /tmp/study-v3-run-XXXX.json)
   "$PY" -c 'import json,sys; print(json.dumps([json.load(open(sys.argv[1]))[int(sys.argv[2])]]))' "$FILE" "$i" >"$one"
   name=$("$PY" -m qcsac.sweep --root "$ROOT" --file "$one" --set "${SETTINGS[@]}" episodes=3000 --dry-run | awk '{print $1}')
-  mkdir "$CLAIMS/$name" 2>/dev/null || { rm -f "$one"; continue; }  # another worker has it
-  [ -f "$ROOT/$name/.scored" ] && { rm -f "$one"; continue; }
+  exec 9>"$CLAIMS/$name.lock"
+  flock -n 9 || { exec 9>&-; rm -f "$one"; continue; }  # a live worker has it
+  [ -f "$ROOT/$name/.scored" ] && { exec 9>&-; rm -f "$one"; continue; }
   grep -q oracle-demos "$one" && oracle_demos
   echo "$(date -u +%FT%TZ) $name: start"
   for e in "${STAGES[@]}"; do
@@ -46,7 +48,9 @@ for ((i = 0; i < n; i++)); do
     done_=$("$PY" -c 'import json,sys; print(json.load(open(sys.argv[1]))["episodes"])' "$ROOT/$name/summary.json")
     if [ ! -f "$ROOT/$name/at-$e/policy.pt" ]; then
       [ "$done_" = "$e" ] || { echo "$name: at $done_ episodes, its $e-episode policy was not kept" >&2; exit 1; }
-      mkdir -p "$ROOT/$name/at-$e" && cp "$ROOT/$name/policy.pt" "$ROOT/$name/at-$e/policy.pt"
+      # Copied whole or not at all: the next stage overwrites policy.pt at its first checkpoint.
+      mkdir -p "$ROOT/$name/at-$e" && cp "$ROOT/$name/policy.pt" "$ROOT/$name/at-$e/policy.pt.part"
+      mv "$ROOT/$name/at-$e/policy.pt.part" "$ROOT/$name/at-$e/policy.pt"
     fi
     echo "$(date -u +%FT%TZ) $name: $e episodes"
   done
@@ -68,4 +72,5 @@ EOF
   touch "$ROOT/$name/.scored"
   echo "$(date -u +%FT%TZ) $name: scored"
   rm -f "$one"
+  exec 9>&-
 done

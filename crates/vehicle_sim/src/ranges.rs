@@ -30,7 +30,9 @@ const fn r(field: &'static str, lo: f64, hi: f64) -> Range {
 const PI: f64 = std::f64::consts::PI;
 
 /// Every setting's range. The tire's Magic Formula coefficients are dimensionless shape
-/// factors; their ranges keep each within a few times the published sets' spread.
+/// factors, ranged wide around CommonRoad's set. Positions (the plate, the obstacles) stay
+/// within 10 km and an episode within 1,000 s, inside the road edges' reach
+/// (`world::EDGE_REACH`, 100 km), so the rays always see the edges.
 pub const SETTINGS: &[Range] = &[
     r("reward.acceleration", 0.01, 100.0),
     r("reward.aux_weight", 0.0, 100.0),
@@ -48,9 +50,9 @@ pub const SETTINGS: &[Range] = &[
     r("scenario.kick_duration", 0.01, 1.0),
     r("scenario.kick_impulse_max", 0.0, 5000.0),
     r("scenario.kick_impulse_min", 0.0, 5000.0),
-    r("scenario.kick_plate_x", 0.0, 1e6),
-    r("scenario.obstacle_distance_max", 0.0, 1e6),
-    r("scenario.obstacle_distance_min", 0.0, 1e6),
+    r("scenario.kick_plate_x", 0.0, 1e4),
+    r("scenario.obstacle_distance_max", 0.0, 1e4),
+    r("scenario.obstacle_distance_min", 0.0, 1e4),
     r("scenario.obstacle_length", 0.5, 20.0),
     r("scenario.obstacle_width", 0.5, 6.0),
     r("scenario.second_obstacle_probability", 0.0, 1.0),
@@ -61,8 +63,8 @@ pub const SETTINGS: &[Range] = &[
     r("termination.grip_steps", 1.0, 1e7),
     r("termination.spin_side_slip", 0.05, PI),
     r("termination.stall_speed", 0.01, 10.0),
-    r("termination.stall_time", 0.05, 3600.0),
-    r("termination.timeout", 0.05, 3600.0),
+    r("termination.stall_time", 0.05, 1000.0),
+    r("termination.timeout", 0.05, 1000.0),
     r("timing.control_dt", 1e-4, 0.2),
     r("timing.physics_dt", 1e-4, 0.005),
     r("vehicle.aero.air_density", 0.0, 5.0),
@@ -124,7 +126,7 @@ pub const SETTINGS: &[Range] = &[
 ];
 
 /// The pinned scenario values' ranges (`ScenarioPin`); lanes are checked against the road.
-pub const PINS: &[Range] = &[r("kick_impulse", -5000.0, 5000.0), r("obstacles[].distance", 0.0, 1e6)];
+pub const PINS: &[Range] = &[r("kick_impulse", -5000.0, 5000.0), r("obstacles[].distance", 0.0, 1e4)];
 
 /// The range of `field` in `table`.
 pub fn range(table: &[Range], field: &str) -> Option<Range> {

@@ -81,8 +81,9 @@ fn every_setting_and_pin_is_refused_by_name_or_runs_600_finite_steps() {
         let config = match SimConfig::from_overrides(Benchmark::V3, &overrides) {
             Ok(config) => config,
             Err(SimError::InvalidConfig { field, reason }) if !inside || !reason.contains("within") => {
+                // A value out of its range names itself; a relation may name its partner.
                 assert!(!reason.is_empty());
-                assert!(named.iter().any(|n| field.starts_with(n) || n.starts_with(&field)) || field.contains('.'));
+                assert!(!reason.contains("within") || named.contains(&field.as_str()), "{field}: {reason}");
                 refused += 1;
                 continue;
             }

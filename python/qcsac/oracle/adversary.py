@@ -247,6 +247,14 @@ def combine(audits: list[dict[str, Any]]) -> dict[str, Any]:
     benchmarks = {a["benchmark"] for a in audits}
     if len(benchmarks) != 1:
         raise ValueError(f"audits of one benchmark can be combined, got {sorted(benchmarks)}")
+    # Episode k means the same scenario only within one test set: the same evaluation seed,
+    # neither moved off the distribution (an audit written before the selection was recorded
+    # searched the test set of seed 0).
+    sets = {(a.get("selection", {}).get("eval_seed", 0), a.get("selection", {}).get("obstacle_at")) for a in audits}
+    if len(sets) != 1:
+        raise ValueError(
+            f"audits of one test set can be combined (evaluation seed, --obstacle-at), got {sorted(sets, key=str)}"
+        )
     rows: dict[int, dict[str, Any]] = {}
     for a in audits:
         for name in SEARCHES:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from qcsac._memory import check_fits
 from qcsac.sim import BatchSim, FirstEpisodes, Obs, Outcome
 
 Controller = Callable[[NDArray[np.float32], int], NDArray[np.float32]]
@@ -69,6 +70,8 @@ def roll_out(
     """Plays one episode per pin (env i reset to ``pins[i]``) for at most ``horizon`` steps,
     under version ``benchmark``'s rules."""
     n = len(pins)
+    # The actions and rewards of every step are kept: (horizon, N) × 12 bytes.
+    check_fits(f"{n} candidates over {horizon} steps", 12 * horizon * n)
     sim = BatchSim(n, seed=0, config=config, threads=threads, benchmark=benchmark)
     obs = sim.reset(scenarios=list(pins))
     bind = getattr(controller, "bind", None)

@@ -68,8 +68,8 @@ def over_runs(first: Sequence[float], second: Sequence[float]) -> dict[str, Any]
 
 
 def family(contrasts: Sequence[Contrast], values: Values) -> list[dict[str, Any]]:
-    """Each contrast's statistics, Holm-adjusted over those that have two runs a side; a
-    contrast without them says so (``"runs"``) and is left out of the adjustment."""
+    """Each contrast's statistics, Holm-adjusted over the whole family (a contrast without
+    two runs a side says so, ``"runs"``, and counts in the adjustment with p = 1)."""
     rows: list[dict[str, Any]] = []
     for c in contrasts:
         a, b = values(c.first, c.measure), values(c.second, c.measure)
@@ -78,12 +78,15 @@ def family(contrasts: Sequence[Contrast], values: Values) -> list[dict[str, Any]
         if a is not None and b is not None and min(len(a), len(b)) >= 2:
             row |= over_runs(a, b)
         rows.append(row)
-    tested = [r for r in rows if "welch" in r]
-    for r, welch_p, mw_p in zip(
-        tested, holm([r["welch"]["p"] for r in tested]), holm([r["mann_whitney"]["p"] for r in tested])
-    ):
-        r["holm_p"], r["holm_mann_whitney_p"] = welch_p, mw_p
-        r["shown"] = welch_p < ALPHA
+    # Holm over the whole family: a contrast without its runs yet counts with p = 1, so an
+    # interim report is no less strict than the final one.
+    welch = holm([r["welch"]["p"] if "welch" in r else 1.0 for r in rows])
+    whitney = holm([r["mann_whitney"]["p"] if "welch" in r else 1.0 for r in rows])
+    for r, welch_p, mw_p in zip(rows, welch, whitney):
+        if "welch" in r:
+            r["holm_p"], r["holm_mann_whitney_p"] = welch_p, mw_p
+            # Shown: the claimed direction (first above second), at the family-wise level.
+            r["shown"] = welch_p < ALPHA and r["welch"]["difference"] > 0
     return rows
 
 
