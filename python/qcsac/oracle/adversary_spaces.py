@@ -23,7 +23,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from qcsac.oracle.labels import Label
+from qcsac.oracle.audit import footprint_rear_x
+from qcsac.oracle.labels import Label, obstacle_end
 from qcsac.oracle.replay import Controller, play_plans
 from qcsac.oracle.steering import BRAKE, LANE_GAIN, SPEED_GAIN, THROTTLE, Steering, counter_steer
 from qcsac.sim import Obs
@@ -219,8 +220,6 @@ class RichDriver:
 
     def __call__(self, obs: NDArray[np.float32], t: int) -> NDArray[np.float32]:
         """The actions of every row at step ``t``."""
-        from qcsac.oracle.audit import footprint_rear_x
-
         n = len(self.plans)
         actions = np.zeros((n, 2), dtype=np.float32)
         state = self.sim.vehicle_state()
@@ -307,8 +306,6 @@ class RichSpace:
         self, labels: list[Label], takeover_steps: NDArray[np.int64], theta: NDArray[np.float64], n: int
     ) -> Controller:
         """The controller of every candidate (``n`` per scenario, ``theta`` flat over them)."""
-        from qcsac.oracle.labels import obstacle_end
-
         plans = [label.actions for label in labels if label.actions is not None]
         far = obstacle_end([label.scenario for label in labels], self.config)
         return RichDriver(
